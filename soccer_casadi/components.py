@@ -1,0 +1,117 @@
+"""The connector every physical component of the ball model speaks.
+
+The ball's momentum balance ``m a = sum F`` and ``I dw/dt = sum tau`` gathers
+what each component contributes, like flow variables meeting at a Modelica
+connector. A component states its own forces (and, if it needs them, its own
+algebraic unknowns and constraint equations) over the shared symbols in a
+:class:`Context`; it never assigns another component's variables. A new
+component (a net, a glove, another turf model) is a class with ``name``,
+``phases``, ``contribute`` and optionally ``constraints``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+import casadi as ca
+
+
+class Phase(enum.IntEnum):
+    """Phases of the hybrid automaton (the integer codes are used in C and FMI too)."""
+
+    KICK = 0
+    FLIGHT = 1
+    CONTACT = 2
+    ROLL = 3
+    REST = 4
+
+
+#: Code of "no further phase": the simulation ends (touchdown without ground).
+STOP = -1
+
+
+@dataclass
+class Context:
+    """Shared symbols of one phase, handed to every component.
+
+    Attributes
+    ----------
+    phase : Phase
+    t : casadi.SX
+        Time (s).
+    position, velocity, spin : casadi.SX
+        Ball centre position (m), velocity (m/s), angular velocity (rad/s); 3x1 each.
+    param : callable
+        ``param(name)`` returns the symbol of a model parameter.
+    """
+
+    phase: Phase
+    t: ca.SX
+    position: ca.SX
+    velocity: ca.SX
+    spin: ca.SX
+    param: Callable[[str], ca.SX]
+
+
+@dataclass
+class Contribution:
+    """What one component adds to the ball's balances in one phase.
+
+    Attributes
+    ----------
+    force : casadi.SX
+        Force on the ball (N), 3x1, applied at the centre unless ``torque`` says otherwise.
+    torque : casadi.SX
+        Torque about the ball's centre (N m), 3x1.
+    algebraic : casadi.SX
+        Algebraic unknowns this component introduces (e.g. a normal force), nz x 1.
+    """
+
+    force: ca.SX
+    torque: ca.SX = field(default_factory=lambda: ca.SX.zeros(3))
+    algebraic: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
+
+
+class Component(Protocol):
+    """A physical component: gravity, air, ground, foot, ..."""
+
+    name: str
+    phases: frozenset[Phase]
+
+    def parameters(self) -> list["ParameterSpec"]:
+        """The parameters this component owns, with values and units."""
+
+    def contribute(self, ctx: Context) -> Contribution:
+        """Forces, torques and algebraic unknowns in ``ctx.phase``."""
+
+    def constraints(self, ctx: Context, acceleration: ca.SX, spin_rate: ca.SX) -> ca.SX:
+        """Residuals of this component's algebraic equations (same count as its unknowns)."""
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One model parameter.
+
+    Attributes
+    ----------
+    name : str
+        Identifier (CLI-style, e.g. ``mass``).
+    value : float
+        Nominal value in SI units.
+    unit : str
+        Unit of ``value``.
+    description : str
+        What it is.
+    """
+
+    name: str
+    value: float
+    unit: str
+    description: str
+
+
+def zero3() -> ca.SX:
+    """A 3x1 symbolic zero vector."""
+    return ca.SX.zeros(3)

@@ -1,0 +1,73 @@
+"""Sub-model 3: the ground, as a mass-spring-dashpot contact (Eq. 2.15) and rolling.
+
+CONTACT phase
+    The ball's centre is below its resting height (y < 0, deflection -y). The
+    normal force is N = -k y - c dy/dt along +y. It only pushes: the phase ends
+    (lift-off) when N would turn negative, or when y returns to 0.
+ROLL phase
+    A genuine DAE. The ball keeps y = 0 and rolls without slipping. The normal
+    force N and the tangential grip force (F_x, F_z) are algebraic unknowns fixed
+    by the constraints d2y/dt2 = 0 and "the contact point does not slide"
+    (a + dw/dt x r_c = 0). Rolling resistance -mu_r N v/|v| opposes the motion.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .components import Context, Contribution, ParameterSpec, Phase
+from .params import Ball, Ground
+
+#: Regularisation of the ground speed (m/s) in the rolling-resistance direction.
+ROLL_SPEED_EPSILON = 1e-9
+
+
+def contact_normal_force(ctx: Context) -> ca.SX:
+    """Spring-dashpot normal force N = -k y - c dy/dt (N), positive pushing up."""
+    return -ctx.param("stiffness") * ctx.position[1] - ctx.param("damping") * ctx.velocity[1]
+
+
+def contact_point(ctx: Context) -> ca.SX:
+    """Vector from the ball's centre to the contact point (m)."""
+    return ca.vertcat(0, -0.5 * ctx.param("diameter"), 0)
+
+
+class GroundContact:
+    """Spring-dashpot bounce and rolling with rolling resistance on a flat pitch."""
+
+    name = "contact"
+    phases = frozenset({Phase.CONTACT, Phase.ROLL})
+
+    def __init__(self, ground: Ground, ball: Ball) -> None:
+        self._ground = ground
+        self._ball = ball
+
+    def parameters(self) -> list[ParameterSpec]:
+        g = self._ground
+        return [
+            ParameterSpec("stiffness", g.stiffness, "N/m", "contact stiffness k"),
+            ParameterSpec("damping", g.damping, "N.s/m", "contact damping c"),
+            ParameterSpec("rolling_resistance", g.rolling_resistance, "1", "rolling resistance coefficient mu_r"),
+            ParameterSpec("settle_speed", g.settle_speed, "m/s", "take-off speed below which the ball rolls"),
+            ParameterSpec("stop_speed", g.stop_speed, "m/s", "ground speed below which the ball is at rest"),
+        ]
+
+    def contribute(self, ctx: Context) -> Contribution:
+        if ctx.phase == Phase.CONTACT:
+            return Contribution(force=ca.vertcat(0, contact_normal_force(ctx), 0))
+        normal = ca.SX.sym("normal_force")
+        grip = ca.SX.sym("grip_force", 2)
+        ground_velocity = ca.vertcat(ctx.velocity[0], 0, ctx.velocity[2])
+        direction = ground_velocity / ca.sqrt(ca.dot(ground_velocity, ground_velocity) + ROLL_SPEED_EPSILON**2)
+        rolling = -ctx.param("rolling_resistance") * normal * direction
+        grip_force = ca.vertcat(grip[0], 0, grip[1])
+        force = grip_force + rolling + ca.vertcat(0, normal, 0)
+        torque = ca.cross(contact_point(ctx), grip_force)
+        return Contribution(force=force, torque=torque, algebraic=ca.vertcat(normal, grip))
+
+    def constraints(self, ctx: Context, acceleration: ca.SX, spin_rate: ca.SX) -> ca.SX:
+        if ctx.phase != Phase.ROLL:
+            return ca.SX(0, 1)
+        slip_acceleration = acceleration + ca.cross(spin_rate, contact_point(ctx))
+        return ca.vertcat(acceleration[1], slip_acceleration[0], slip_acceleration[2])
+

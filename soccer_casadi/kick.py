@@ -1,0 +1,130 @@
+"""Sub-model 1: the kick, by linear impulse and momentum (Eq. 2.1).
+
+``P dt = m v2 - m v1``: :func:`impulse_force` gives the average force from the
+velocities (Eq. 2.1a), :func:`launch_velocity` the velocity from the force
+(Eq. 2.1b); :func:`velocity_components` turns speed and angles into the
+paper's coordinates (Eqs. 2.2-2.4). As a phase, :class:`Foot` applies the
+constant average force P for dt.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import casadi as ca
+import numpy as np
+
+from .components import Context, Contribution, ParameterSpec, Phase
+from .params import Ball, Kick, ParameterError
+
+
+def velocity_components(v0, theta, beta):
+    """Launch velocity (v cos t cos b, v sin t, -v cos t sin b), Eqs. 2.2-2.4.
+
+    Parameters
+    ----------
+    v0 : float or casadi.SX
+        Speed (m/s).
+    theta, beta : float or casadi.SX
+        Projectile and orientation angles (rad).
+
+    Returns
+    -------
+    numpy.ndarray or casadi.SX
+        Velocity (m/s), 3 components.
+    """
+    if isinstance(v0, (ca.SX, ca.MX)) or isinstance(theta, (ca.SX, ca.MX)) or isinstance(beta, (ca.SX, ca.MX)):
+        return ca.vertcat(
+            v0 * ca.cos(theta) * ca.cos(beta), v0 * ca.sin(theta), -v0 * ca.cos(theta) * ca.sin(beta)
+        )
+    return np.array(
+        [v0 * math.cos(theta) * math.cos(beta), v0 * math.sin(theta), -v0 * math.cos(theta) * math.sin(beta)]
+    )
+
+
+def _as_vector(name: str, value: Sequence[float]) -> np.ndarray:
+    vector = np.asarray(value, dtype=float).reshape(-1)
+    if vector.shape != (3,) or not np.all(np.isfinite(vector)):
+        raise ParameterError(f"{name} must be three finite numbers, got {value!r}")
+    return vector
+
+
+def impulse_force(mass: float, v1: Sequence[float], v2: Sequence[float], duration: float) -> np.ndarray:
+    """Average kick force P = (m v2 - m v1) / dt (N), Eq. 2.1a.
+
+    Parameters
+    ----------
+    mass : float
+        Ball mass (kg).
+    v1, v2 : sequence of float
+        Velocity before and after the kick (m/s).
+    duration : float
+        Foot-ball contact time dt (s).
+    """
+    if not (math.isfinite(mass) and mass > 0):
+        raise ParameterError(f"mass must be > 0 kg, got {mass!r}")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"kick duration must be > 0 s, got {duration!r}")
+    return mass * (_as_vector("v2", v2) - _as_vector("v1", v1)) / duration
+
+
+def launch_velocity(mass: float, force: Sequence[float], v1: Sequence[float], duration: float) -> np.ndarray:
+    """Velocity after the kick v2 = (P dt + m v1) / m (m/s), Eq. 2.1b.
+
+    Parameters
+    ----------
+    mass : float
+        Ball mass (kg).
+    force : sequence of float
+        Average kick force P (N).
+    v1 : sequence of float
+        Velocity before the kick (m/s).
+    duration : float
+        Foot-ball contact time dt (s).
+    """
+    if not (math.isfinite(mass) and mass > 0):
+        raise ParameterError(f"mass must be > 0 kg, got {mass!r}")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"kick duration must be > 0 s, got {duration!r}")
+    return (_as_vector("force", force) * duration + mass * _as_vector("v1", v1)) / mass
+
+
+def launch_velocity_of(kick: Kick) -> np.ndarray:
+    """The kick's launch velocity v2 (m/s) from its speed and angles."""
+    return velocity_components(kick.v0, math.radians(kick.theta_deg), math.radians(kick.beta_deg))
+
+
+class Foot:
+    """The foot during the kick phase: the constant average force P of Eq. 2.1a.
+
+    During the kick the impulse-momentum balance of the paper holds exactly:
+    the foot's force is the only one (weight and drag are neglected for the
+    contact time, as Eq. 2.1 assumes), so the ball leaves with v2.
+    """
+
+    name = "kick"
+    phases = frozenset({Phase.KICK})
+
+    def __init__(self, kick: Kick, ball: Ball) -> None:
+        self._kick = kick
+        self._ball = ball
+
+    def parameters(self) -> list[ParameterSpec]:
+        if self._kick.duration > 0:
+            force = impulse_force(self._ball.mass, self._kick.v1, launch_velocity_of(self._kick), self._kick.duration)
+        else:
+            force = np.zeros(3)
+        return [
+            ParameterSpec("kick_force_x", float(force[0]), "N", "average kick force P, x component"),
+            ParameterSpec("kick_force_y", float(force[1]), "N", "average kick force P, y component"),
+            ParameterSpec("kick_force_z", float(force[2]), "N", "average kick force P, z component"),
+            ParameterSpec("kick_duration", self._kick.duration, "s", "foot-ball contact time dt"),
+        ]
+
+    def contribute(self, ctx: Context) -> Contribution:
+        force = ca.vertcat(ctx.param("kick_force_x"), ctx.param("kick_force_y"), ctx.param("kick_force_z"))
+        return Contribution(force=force)
+
+    def constraints(self, ctx: Context, acceleration: ca.SX, spin_rate: ca.SX) -> ca.SX:
+        return ca.SX(0, 1)
