@@ -69,7 +69,7 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ParameterError(f"{path}: malformed TOML: {exc}") from None
 
 
-def _section_values(kind: str, value: Any, origin: str) -> dict[str, Any]:
+def section_values(kind: str, value: Any, origin: str) -> dict[str, Any]:
     """The key/value table of one section, following a name to its model file."""
     if isinstance(value, str):
         table = read_toml(model_path(kind, value))
@@ -102,12 +102,12 @@ def build_section(kind: str, values: dict[str, Any], origin: str) -> Any:
 
 def scenario_sections(document: dict[str, Any], origin: str) -> dict[str, dict[str, Any]]:
     """Resolve a parsed TOML document into plain section tables."""
-    unknown = sorted(set(document) - set(SECTIONS) - {"description", "source", "name"})
+    unknown = sorted(set(document) - set(SECTIONS) - {"description", "source", "name", "study"})
     if unknown:
         raise ParameterError(
             f"{origin}: unknown table(s) {', '.join(unknown)}; allowed: {', '.join(SECTIONS)}"
         )
-    return {kind: _section_values(kind, document[kind], origin) for kind in SECTIONS if kind in document}
+    return {kind: section_values(kind, document[kind], origin) for kind in SECTIONS if kind in document}
 
 
 def scenario_from_sections(sections: dict[str, dict[str, Any]], origin: str) -> Scenario:
@@ -138,9 +138,13 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
     return scenario_from_sections(scenario_sections(document, str(path)), str(path))
 
 
+def load_ground_values(name: str) -> dict[str, Any]:
+    """The key/value table of ground ``name``; ``"none"`` is no ground."""
+    if name == "none":
+        return {"name": "none"}
+    return section_values("ground", name, name)
+
+
 def load_ground(name: str) -> Ground:
     """The ground model ``name`` from ``models/grounds``; ``"none"`` is no ground."""
-    if name == "none":
-        return Ground(name="none")
-    values = _section_values("ground", name, name)
-    return build_section("ground", values, str(model_path("ground", name)))
+    return build_section("ground", load_ground_values(name), f"ground {name!r}")
