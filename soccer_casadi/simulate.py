@@ -46,19 +46,27 @@ class SimulationError(RuntimeError):
 
 @dataclass
 class _Stepper:
-    """Integrate one phase over a time span and evaluate its guards at the end."""
+    """One phase: integrate over a span and evaluate all its guards and their rates."""
 
     phase_model: PhaseModel
-    function: ca.Function
-    n_guards: int
+    advance_function: ca.Function
+    guards: ca.Function
 
-    def __call__(self, x: np.ndarray, p: np.ndarray, t0: float, h: float):
+    def advance(self, x: np.ndarray, p: np.ndarray, t0: float, h: float):
+        """State after ``h`` seconds from (t0, x), with guard values and rates there."""
         if h == 0.0:
-            xf = x
-        else:
-            xf = self.function(x, p, t0, h)
-            xf = np.asarray(xf, dtype=float).reshape(-1)
-        return xf
+            return (x, *self.guard_state(t0, x, p))
+        xf, values, rates = self.advance_function(x, p, t0, h)
+        return (
+            np.asarray(xf, dtype=float).reshape(-1),
+            np.asarray(values, dtype=float).reshape(-1),
+            np.asarray(rates, dtype=float).reshape(-1),
+        )
+
+    def guard_state(self, t: float, x: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Values and rates of every guard of the phase at (t, x)."""
+        values, rates = self.guards(t, x, p)
+        return np.asarray(values, dtype=float).reshape(-1), np.asarray(rates, dtype=float).reshape(-1)
 
 
 def _build_stepper(model: HybridModel, pm: PhaseModel, rtol: float, atol: float) -> _Stepper:
@@ -78,6 +86,12 @@ def _build_stepper(model: HybridModel, pm: PhaseModel, rtol: float, atol: float)
     else:
         plugin = "cvodes"
     integrator = ca.integrator(f"step_{pm.phase.name.lower()}", plugin, scaled, 0.0, 1.0, opts)
+    t, x, p = model.t, model.x, model.p
+    guards = ca.Function(
+        f"guards_{pm.phase.name.lower()}",
+        [t, x, p],
+        [ca.vertcat(*[g.value(t, x, p) for g in pm.guards]), ca.vertcat(*[g.rate(t, x, p) for g in pm.guards])],
+    )
     X = ca.MX.sym("x", NX)
     P = ca.MX.sym("p", model.p.numel())
     T0 = ca.MX.sym("t0")
@@ -86,8 +100,9 @@ def _build_stepper(model: HybridModel, pm: PhaseModel, rtol: float, atol: float)
     if dae["z"].numel():
         call["z0"] = pm.algebraic(T0, X, P)
     xf = integrator(**call)["xf"]
-    function = ca.Function(f"advance_{pm.phase.name.lower()}", [X, P, T0, H], [xf])
-    return _Stepper(pm, function, len(pm.guards))
+    values, rates = guards(T0 + H, xf, P)
+    advance = ca.Function(f"advance_{pm.phase.name.lower()}", [X, P, T0, H], [xf, values, rates])
+    return _Stepper(pm, advance, guards)
 
 
 class Simulator:
@@ -141,38 +156,42 @@ class Simulator:
         x = model.initial_state() if x0 is None else np.asarray(x0, dtype=float).reshape(-1)
         t_end = settings.t_end if t_end is None else float(t_end)
         dt = settings.dt if dt is None else float(dt)
+        if p.shape != (len(model.layout.specs),) or x.shape != (NX,):
+            raise SimulationError(f"expected {len(model.layout.specs)} parameters and {NX} states")
         if not np.all(np.isfinite(p)) or not np.all(np.isfinite(x)):
             raise SimulationError("parameters and initial state must be finite numbers")
-        phase = model.initial_phase(x)
+        if not (math.isfinite(t_end) and t_end > 0 and math.isfinite(dt) and dt > 0):
+            raise SimulationError(f"t_end and dt must be > 0 s, got t_end={t_end!r}, dt={dt!r}")
         run = _Run(self, p)
+        phase = model.initial_phase(x)
         run.sample(0.0, x, phase)
         t = 0.0
         grid_index = 1
         disarmed: set[int] = set()
-        fresh = True
+        entering = True
         while t < t_end and phase != Phase.REST:
-            pm = model.phases[phase]
-            if fresh:
-                immediate = run.immediate_event(pm, t, x, disarmed)
-                fresh = False
+            stepper = self._steppers[phase]
+            pm = stepper.phase_model
+            if entering:
+                g, r = stepper.guard_state(t, x, p)
+                entering = False
+                immediate = run.immediate_event(g, r, disarmed)
                 if immediate is not None:
                     phase, x, disarmed, stop = run.fire(pm, immediate, t, x)
-                    fresh = True
+                    entering = True
                     if stop:
                         break
                     continue
-            next_grid = grid_index * dt
-            while next_grid <= t + 1e-12 * max(1.0, t):
+            while grid_index * dt <= t + 1e-12 * max(1.0, t):
                 grid_index += 1
-                next_grid = grid_index * dt
+            next_grid = grid_index * dt
             t_next = min(t + pm.max_step, next_grid, t_end)
             h = t_next - t
-            x_next = self._steppers[phase](x, p, t, h)
-            hit = run.first_crossing(pm, t, x, h, x_next, disarmed)
+            x_next, g_next, r_next = stepper.advance(x, p, t, h)
+            hit = run.first_crossing(stepper, t, x, h, (g, r), (g_next, r_next), disarmed)
             if hit is None:
-                values = run.guard_values(pm, t_next, x_next)
-                disarmed = {j for j in disarmed if values[j] <= 0.0}
-                t, x = t_next, x_next
+                disarmed = {j for j in disarmed if g_next[j] <= 0.0}
+                t, x, g, r = t_next, x_next, g_next, r_next
                 if abs(t - next_grid) <= 1e-12 * max(1.0, t) or t >= t_end:
                     run.sample(t, x, phase)
                 if progress is not None:
@@ -181,17 +200,16 @@ class Simulator:
             j, tau, x_event = hit
             t = t + tau
             phase, x, disarmed, stop = run.fire(pm, j, t, x_event)
-            fresh = True
+            entering = True
             if stop:
                 break
         return run.trajectory()
 
 
 class _Run:
-    """The mutable bookkeeping of one simulation."""
+    """The bookkeeping of one simulation: guard search, events and samples."""
 
     def __init__(self, simulator: Simulator, p: np.ndarray) -> None:
-        self.simulator = simulator
         self.model = simulator.model
         self.p = p
         self.times: list[float] = []
@@ -200,68 +218,46 @@ class _Run:
         self.events: list[Event] = []
 
     # -- guards -------------------------------------------------------------
-    def guard_values(self, pm: PhaseModel, t: float, x: np.ndarray) -> np.ndarray:
-        return np.array([float(g.value(t, x, self.p)) for g in pm.guards])
-
-    def guard_rates(self, pm: PhaseModel, t: float, x: np.ndarray) -> np.ndarray:
-        return np.array([float(g.rate(t, x, self.p)) for g in pm.guards])
-
-    def _at(self, pm: PhaseModel, j: int, t0: float, x0: np.ndarray, tau: float):
-        x = self.simulator._steppers[pm.phase](x0, self.p, t0, tau)
-        guard = pm.guards[j]
-        return x, float(guard.value(t0 + tau, x, self.p)), float(guard.rate(t0 + tau, x, self.p))
-
-    def immediate_event(self, pm: PhaseModel, t: float, x: np.ndarray, disarmed: set[int]) -> int | None:
+    @staticmethod
+    def immediate_event(g: np.ndarray, r: np.ndarray, disarmed: set[int]) -> int | None:
         """A guard already at or below zero and still falling when a phase begins."""
-        g = self.guard_values(pm, t, x)
-        r = self.guard_rates(pm, t, x)
-        for j in range(len(pm.guards)):
+        for j in range(len(g)):
             if j not in disarmed and g[j] <= 0.0 and r[j] < 0.0:
                 return j
         return None
 
-    def first_crossing(self, pm, t0, x0, h, x1, disarmed):
+    def first_crossing(self, stepper: _Stepper, t0, x0, h, start, end, disarmed):
         """The earliest guard crossing in (0, h]: (guard index, tau, state) or None."""
-        if not pm.guards:
-            return None
-        g0 = self.guard_values(pm, t0, x0)
-        r0 = self.guard_rates(pm, t0, x0)
-        g1 = self.guard_values(pm, t0 + h, x1)
-        r1 = self.guard_rates(pm, t0 + h, x1)
+        (g0, r0), (g1, r1) = start, end
         best = None
-        for j in range(len(pm.guards)):
+        for j in range(len(g0)):
             bracket = None
-            armed = g0[j] > 0.0 and j not in disarmed
-            if armed:
+            if g0[j] > 0.0 and j not in disarmed:
                 if g1[j] <= 0.0:
                     bracket = (0.0, h)
                 elif r0[j] < 0.0 and r1[j] > 0.0:
-                    tau_min = self._rate_root(pm, j, t0, x0, 0.0, h)
-                    if self._at(pm, j, t0, x0, tau_min)[1] <= 0.0:
+                    tau_min = self._rate_root(stepper, j, t0, x0, 0.0, h, r0[j], r1[j])
+                    if stepper.advance(x0, self.p, t0, tau_min)[1][j] <= 0.0:
                         bracket = (0.0, tau_min)
             elif g1[j] <= 0.0 and r0[j] > 0.0 and r1[j] < 0.0:
-                tau_max = self._rate_root(pm, j, t0, x0, 0.0, h)
-                if self._at(pm, j, t0, x0, tau_max)[1] > 0.0:
+                tau_max = self._rate_root(stepper, j, t0, x0, 0.0, h, r0[j], r1[j])
+                if stepper.advance(x0, self.p, t0, tau_max)[1][j] > 0.0:
                     bracket = (tau_max, h)
-            if bracket is None:
+            if bracket is None or (best is not None and bracket[0] >= best[1]):
                 continue
-            if best is not None and bracket[0] >= best[1]:
-                continue
-            tau, x_event = self._guard_root(pm, j, t0, x0, *bracket)
+            tau, x_event = self._guard_root(stepper, j, t0, x0, *bracket)
             if best is None or tau < best[1]:
                 best = (j, tau, x_event)
         return best
 
-    def _rate_root(self, pm, j, t0, x0, a, b) -> float:
-        """Where the guard's rate changes sign in (a, b): Illinois regula falsi."""
-        ra = self._at(pm, j, t0, x0, a)[2]
-        rb = self._at(pm, j, t0, x0, b)[2]
+    def _rate_root(self, stepper, j, t0, x0, a, b, ra, rb) -> float:
+        """Where guard j's rate changes sign in (a, b): Illinois regula falsi."""
         side = 0
         for _ in range(_MAX_ROOT_ITERATIONS):
             c = b - rb * (b - a) / (rb - ra) if rb != ra else 0.5 * (a + b)
             if not a < c < b:
                 c = 0.5 * (a + b)
-            rc = self._at(pm, j, t0, x0, c)[2]
+            rc = stepper.advance(x0, self.p, t0, c)[2][j]
             if (rc > 0) == (rb > 0):
                 b, rb = c, rc
                 if side == -1:
@@ -276,26 +272,26 @@ class _Run:
                 break
         return 0.5 * (a + b)
 
-    def _guard_root(self, pm, j, t0, x0, a, b):
+    def _guard_root(self, stepper, j, t0, x0, a, b):
         """Close a bracket g(a) > 0 >= g(b) by safeguarded Newton; returns (tau, state).
 
         Newton steps are nudged half a tolerance past the root so that the
         bracket closes from both sides; the returned state is on the fired side.
         """
-        xb, gb, rb = self._at(pm, j, t0, x0, b)
-        tau = b - gb / rb if rb < 0 else 0.5 * (a + b)
+        xb, gb, rb = stepper.advance(x0, self.p, t0, b)
+        tau = b - gb[j] / rb[j] if rb[j] < 0 else 0.5 * (a + b)
         for _ in range(_MAX_ROOT_ITERATIONS):
             if not a < tau < b:
                 tau = 0.5 * (a + b)
-            x, g, r = self._at(pm, j, t0, x0, tau)
-            if g > 0.0:
+            x, g, r = stepper.advance(x0, self.p, t0, tau)
+            if g[j] > 0.0:
                 a = tau
             else:
                 b, xb = tau, x
             if b - a <= EVENT_TIME_TOLERANCE:
                 break
-            if r < 0:
-                step = -g / r
+            if r[j] < 0:
+                step = -g[j] / r[j]
                 tau = tau + step + math.copysign(0.5 * EVENT_TIME_TOLERANCE, step if step != 0 else 1.0)
             else:
                 tau = 0.5 * (a + b)
@@ -326,19 +322,24 @@ class _Run:
         self.phases.append(int(phase))
 
     def trajectory(self) -> Trajectory:
+        """Assemble the samples, evaluating accelerations and forces phase by phase."""
         model = self.model
         t = np.array(self.times)
         state = np.array(self.states).reshape(-1, NX)
         phase = np.array(self.phases, dtype=int)
         acceleration = np.zeros((len(t), 3))
         forces = {name: np.zeros((len(t), 3)) for name in model.force_names}
-        for i in range(len(t)):
-            pm = model.phases[Phase(phase[i])]
-            acceleration[i] = np.asarray(pm.rhs(t[i], state[i], self.p)).reshape(-1)[3:6]
-            values = pm.forces(t[i], state[i], self.p)
+        for code in np.unique(phase):
+            rows = np.flatnonzero(phase == code)
+            pm = model.phases[Phase(int(code))]
+            n = len(rows)
+            p = np.tile(self.p[:, None], (1, n))
+            rhs = np.asarray(pm.rhs.map(n)(t[rows][None, :], state[rows].T, p))
+            acceleration[rows] = rhs[3:6].T
+            values = pm.forces.map(n)(t[rows][None, :], state[rows].T, p)
             values = values if isinstance(values, (list, tuple)) else [values]
             for name, value in zip(model.force_names, values):
-                forces[name][i] = np.asarray(value).reshape(-1)
+                forces[name][rows] = np.asarray(value).T
         parameters = dict(zip(model.layout.names, (float(v) for v in self.p)))
         return Trajectory(t, state, phase, acceleration, forces, tuple(self.events), parameters)
 
