@@ -1,0 +1,155 @@
+"""Target problem: the IPOPT optimum against an independent SciPy brute force, and its error paths."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, minimize_scalar
+
+from soccer_casadi.components import Phase
+from soccer_casadi.hybrid import HybridModel
+from soccer_casadi.kick import velocity_components
+from soccer_casadi.optimal import KickBounds, TargetProblem, position_at
+from soccer_casadi.optimal_transcription import MultipleShooting
+from soccer_casadi.params import Air, Ground, Kick, ParameterError, Scenario
+
+NO_GROUND = Scenario(ground=Ground(name="none"))
+
+
+def _landing(model: HybridModel, v0: float, theta: float, beta: float):
+    """Touchdown state of a kick, by SciPy's DOP853 on the model's flight rhs (independent of the transcription)."""
+    rhs = model.phases[Phase.FLIGHT].rhs
+    p = model.layout.values()
+
+    def f(t, x):
+        return np.asarray(rhs(t, x, p)).reshape(-1)
+
+    def ground(t, x):
+        return x[1]
+
+    ground.terminal, ground.direction = True, -1
+    x0 = np.concatenate([np.zeros(3), velocity_components(v0, theta, beta), np.zeros(3)])
+    sol = solve_ivp(f, (0, 20), x0, method="DOP853", events=ground, rtol=1e-12, atol=1e-12, dense_output=True)
+    return sol
+
+
+def _brute_force_least_speed(model: HybridModel, distance: float) -> tuple[float, float]:
+    """Least launch speed to land at ``distance``: v0(theta) by root finding, minimised over theta."""
+
+    def speed_for(theta: float) -> float:
+        def miss(v0: float) -> float:
+            end = _landing(model, v0, theta, 0.0).y_events[0][0]
+            return end[0] - distance
+
+        return brentq(miss, 5.0, 60.0, xtol=1e-12)
+
+    best = minimize_scalar(speed_for, bounds=(0.3, 1.2), method="bounded", options={"xatol": 1e-6})
+    return best.fun, best.x
+
+
+def test_least_speed_matches_scipy_brute_force_with_drag():
+    # Quadratic drag, no wind: the flight stays in the launch plane, so beta points at the target exactly.
+    target = (20.0, 0.0, -5.0)
+    solution = TargetProblem(NO_GROUND, target).solve()
+    distance = math.hypot(20.0, 5.0)
+    v0_ref, theta_ref = _brute_force_least_speed(HybridModel(NO_GROUND), distance)
+    assert solution.solver.success and solution.feasible
+    # RK4 at N = 10 misses the exact flight by ~1e-6 m, so v0 agrees to ~1e-7 relative; the optimum is flat
+    # in theta (dv0/dtheta = 0), so theta is only determined to ~sqrt(1e-7) rad, i.e. ~0.02 degrees.
+    assert solution.v0 == pytest.approx(v0_ref, rel=1e-5)
+    assert solution.theta_deg == pytest.approx(math.degrees(theta_ref), abs=0.05)
+    assert solution.beta_deg == pytest.approx(math.degrees(math.atan2(5.0, 20.0)), abs=1e-6)
+
+
+def test_least_speed_in_vacuum_is_the_45_degree_closed_form():
+    vacuum = NO_GROUND.replace(air=Air(density=0.0))
+    solution = TargetProblem(vacuum, (30.0, 0.0, 0.0)).solve()
+    g = vacuum.air.gravity
+    assert solution.v0 == pytest.approx(math.sqrt(g * 30.0), rel=1e-8)
+    assert solution.theta_deg == pytest.approx(45.0, abs=1e-3)
+    assert solution.flight_time == pytest.approx(2 * math.sqrt(g * 30.0) * math.sin(math.pi / 4) / g, rel=1e-8)
+
+
+def test_active_obstacle_is_met_exactly_and_verified():
+    # The free least-speed kick to 20 m passes x = 9.15 m about 5.3 m high; demanding 6 m makes the obstacle bind.
+    solution = TargetProblem(NO_GROUND, (20.0, 0.0, 0.0), over=[(9.15, 6.0)]).solve()
+    free = TargetProblem(NO_GROUND, (20.0, 0.0, 0.0)).solve()
+    assert solution.feasible
+    assert solution.verified["over_0"]["height_m"] == pytest.approx(6.0, abs=1e-5)
+    assert solution.v0 > free.v0
+    # The same optimum from SciPy: theta such that the kick landing at 20 m passes 9.15 m at exactly 6 m.
+    model = HybridModel(NO_GROUND)
+
+    def speed_for(theta):
+        return brentq(lambda v: _landing(model, v, theta, 0.0).y_events[0][0][0] - 20.0, 5.0, 60.0, xtol=1e-12)
+
+    def height_at_wall(theta):
+        sol = _landing(model, speed_for(theta), theta, 0.0)
+        t_wall = brentq(lambda t: sol.sol(t)[0] - 9.15, 0.0, sol.t_events[0][0], xtol=1e-13)
+        return sol.sol(t_wall)[1] - 6.0
+
+    theta = brentq(height_at_wall, math.radians(45), math.radians(80), xtol=1e-12)
+    assert solution.v0 == pytest.approx(speed_for(theta), rel=1e-5)
+    assert solution.theta_deg == pytest.approx(math.degrees(theta), abs=1e-3)
+
+
+def test_least_time_uses_the_speed_bound_without_obstacles():
+    solution = TargetProblem(NO_GROUND, (15.0, 0.0, 0.0), objective="time", bounds=KickBounds(max_speed=25.0)).solve()
+    assert solution.feasible
+    assert solution.v0 == pytest.approx(25.0, rel=1e-6)
+    assert solution.theta_deg < 15.0
+
+
+def test_solution_samples_match_the_exact_resimulation():
+    solution = TargetProblem(NO_GROUND, (20.0, 0.0, -5.0), over=[(9.15, 2.0)]).solve()
+    times = np.linspace(0.0, solution.flight_time, 7)
+    sampled = solution.sample(times)
+    exact = np.array([position_at(solution.trajectory, t) for t in times])
+    # RK4 at N = 10 per leg is ~1e-6 m off the exact flight; Hermite reading of the 0.01 s samples ~1e-8 m.
+    assert np.max(np.abs(sampled[:, :3] - exact)) < 1e-5
+    assert np.allclose(sampled[-1, :3], (20.0, 0.0, -5.0), atol=1e-9)
+
+
+def test_refinement_converges_at_fourth_order():
+    target = (20.0, 0.0, -5.0)
+    coarse = TargetProblem(NO_GROUND, target).solve(method=MultipleShooting(N=4), starts=(35.0,))
+    fine = TargetProblem(NO_GROUND, target).solve(method=MultipleShooting(N=8), starts=(35.0,))
+    err_coarse = coarse.verified["target"]["error_m"]
+    err_fine = fine.verified["target"]["error_m"]
+    assert 8.0 < err_coarse / err_fine < 32.0  # RK4: halving h divides the error by ~16
+
+
+def test_unreachable_target_is_reported_infeasible():
+    solution = TargetProblem(NO_GROUND, (60.0, 0.0, 0.0), bounds=KickBounds(max_speed=15.0)).solve()
+    assert not solution.solver.success
+    assert "Infeasible" in solution.solver.status
+    assert not solution.feasible
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"target": (-3.0, 0.0, 0.0)}, "ahead of the ball"),
+        ({"target": (20.0, -1.0, 0.0)}, "below the ground"),
+        ({"target": (20.0, 0.0, 0.0), "over": [(25.0, 2.0)]}, "between the ball"),
+        ({"target": (20.0, 0.0, 0.0), "objective": "beauty"}, "objective must be one of"),
+        ({"target": (20.0, 0.0)}, "3 finite numbers"),
+    ],
+)
+def test_bad_definitions_raise_one_line_parameter_errors(kwargs, message):
+    with pytest.raises(ParameterError, match=message) as info:
+        TargetProblem(NO_GROUND, **kwargs)
+    assert "\n" not in str(info.value)
+
+
+def test_bounds_lower_above_upper_are_refused():
+    with pytest.raises(ParameterError, match="swap them"):
+        KickBounds(theta_deg=(50.0, 10.0))
+
+
+def test_kick_phase_scenarios_are_sent_to_the_kick_force_problem():
+    with pytest.raises(ParameterError, match="kick-force"):
+        TargetProblem(NO_GROUND.replace(kick=Kick(duration=0.01)), (20.0, 0.0, 0.0))
