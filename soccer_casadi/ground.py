@@ -1,9 +1,16 @@
 """Sub-model 3: the ground, as a mass-spring-dashpot contact (Eq. 2.15) and rolling.
 
-CONTACT phase
+CONTACT phase (bounce, and skid)
     The ball's centre is below its resting height (y < 0, deflection -y). The
     normal force is N = -k y - c dy/dt along +y. It only pushes: the phase ends
-    (lift-off) when N would turn negative, or when y returns to 0.
+    (lift-off) when N would turn negative, or when y returns to 0. Coulomb
+    friction acts at the contact point r_c = (0, -r, 0) against its slip
+    velocity u = v_t + w x r_c: F_t = -mu N u / sqrt(u.u + eps^2) (regularised
+    with eps = 1 mm/s so the force stays smooth; for |u| >> eps it is mu N), with
+    the torque r_c x F_t, so friction slows the skid and changes the spin.
+    A ball whose bouncing has died out but that still slips stays in CONTACT,
+    resting on the spring and skidding, until its slip falls below
+    ``grip_speed``; then it rolls.
 ROLL phase
     A genuine DAE. The ball keeps y = 0 and rolls without slipping. The normal
     force N and the tangential grip force (F_x, F_z) are algebraic unknowns fixed
@@ -20,6 +27,8 @@ from .params import Ball, Ground
 
 #: Regularisation of the ground speed (m/s) in the rolling-resistance direction.
 ROLL_SPEED_EPSILON = 1e-9
+#: Regularisation of the slip speed (m/s) in the Coulomb friction direction.
+FRICTION_SLIP_EPSILON = 1e-3
 
 
 def contact_normal_force(ctx: Context) -> ca.SX:
@@ -30,6 +39,22 @@ def contact_normal_force(ctx: Context) -> ca.SX:
 def contact_point(ctx: Context) -> ca.SX:
     """Vector from the ball's centre to the contact point (m)."""
     return ca.vertcat(0, -0.5 * ctx.param("diameter"), 0)
+
+
+def slip_velocity(velocity, spin, diameter):
+    """Velocity of the ball's contact point over the ground, u = v_t + w x r_c (m/s).
+
+    Works on casadi symbols and on numpy arrays alike; y of the result is 0.
+
+    Parameters
+    ----------
+    velocity, spin : 3-vectors
+        Ball velocity (m/s) and angular velocity (rad/s).
+    diameter : float or casadi.SX
+        Ball diameter (m).
+    """
+    r = 0.5 * diameter
+    return (velocity[0] + r * spin[2], 0 * velocity[1], velocity[2] - r * spin[0])
 
 
 class GroundContact:
@@ -50,11 +75,17 @@ class GroundContact:
             ParameterSpec("rolling_resistance", g.rolling_resistance, "1", "rolling resistance coefficient mu_r"),
             ParameterSpec("settle_speed", g.settle_speed, "m/s", "take-off speed below which the ball rolls"),
             ParameterSpec("stop_speed", g.stop_speed, "m/s", "ground speed below which the ball is at rest"),
+            ParameterSpec("friction", g.friction, "1", "Coulomb friction coefficient mu"),
+            ParameterSpec("grip_speed", g.grip_speed, "m/s", "slip speed below which a skidding ball grips"),
         ]
 
     def contribute(self, ctx: Context) -> Contribution:
         if ctx.phase == Phase.CONTACT:
-            return Contribution(force=ca.vertcat(0, contact_normal_force(ctx), 0))
+            normal = contact_normal_force(ctx)
+            slip = ca.vertcat(*slip_velocity(ctx.velocity, ctx.spin, ctx.param("diameter")))
+            friction = -ctx.param("friction") * normal * slip / ca.sqrt(ca.dot(slip, slip) + FRICTION_SLIP_EPSILON**2)
+            force = friction + ca.vertcat(0, normal, 0)
+            return Contribution(force=force, torque=ca.cross(contact_point(ctx), friction))
         normal = ca.SX.sym("normal_force")
         grip = ca.SX.sym("grip_force", 2)
         ground_velocity = ca.vertcat(ctx.velocity[0], 0, ctx.velocity[2])

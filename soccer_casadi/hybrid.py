@@ -17,16 +17,23 @@ FLIGHT     apex        vy                                  (stays in FLIGHT)
 FLIGHT     touchdown   y                                   CONTACT, ROLL or stop
 CONTACT    liftoff     N = -k y - c vy                     FLIGHT or ROLL
 CONTACT    liftoff     -y                                  FLIGHT or ROLL
-CONTACT    rolling     vertical energy - settle level      ROLL
+CONTACT    rolling     max(vertical energy - settle level, ROLL
+                       slip^2 - grip_speed^2)
 ROLL       rest        vx^2 + vz^2 - v_stop^2              REST
 ROLL       liftoff     N (algebraic)                       FLIGHT
 =========  ==========  ==================================  =======================
 
-A take-off slower than ``settle_speed`` goes to ROLL instead of FLIGHT: the
-ball's vertical motion is projected onto y = 0, and its spin and ground
-velocity onto rolling without slip, conserving angular momentum about the
-contact point (the outcome of a skid under Coulomb friction), so energy never
-rises at the switch.
+Skid, then roll. While the ball touches the ground in CONTACT, Coulomb
+friction at the contact point acts against the slip u = v_t + w x r_c
+(:mod:`soccer_casadi.ground`). The ball goes to ROLL only once it has both
+stopped bouncing (vertical energy below the settle level, or a take-off or
+touchdown slower than ``settle_speed``) and stopped slipping (|u| below
+``grip_speed``); a slow ball that still slips stays in (or enters) CONTACT,
+resting on the spring and skidding, so friction turns, e.g., backspin into a
+forward skid and then a roll. At the switch to ROLL the ball's vertical
+motion is projected onto y = 0 and its remaining small slip onto rolling
+without slip, conserving angular momentum about the contact point, so energy
+never rises at the switch.
 """
 
 from __future__ import annotations
@@ -38,10 +45,10 @@ from typing import Iterable, Sequence
 import casadi as ca
 import numpy as np
 
-from .aero import AirDrag, Gravity
+from .aero import AirDrag, Gravity, MagnusLift
 from .components import STOP, Component, Context, ParameterSpec, Phase
-from .ground import GroundContact, contact_normal_force
-from .kick import Foot, launch_velocity_of
+from .ground import GroundContact, contact_normal_force, slip_velocity
+from .kick import Foot, launch_spin_of, launch_velocity_of
 from .params import ParameterError, Scenario
 
 STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz")
@@ -192,21 +199,30 @@ class HybridModel:
 
     # -- initial conditions --------------------------------------------------
     def initial_state(self) -> np.ndarray:
-        """State at t = 0: the ball's position, v1 (kick phase) or v2, no spin."""
+        """State at t = 0: the ball's position; v1 and ``kick.spin`` (kick phase) or v2 and the launch spin."""
         kick = self.scenario.kick
-        velocity = np.asarray(kick.v1) if kick.duration > 0 else launch_velocity_of(kick)
-        return np.concatenate([np.asarray(kick.position, float), velocity, np.zeros(3)])
+        if kick.duration > 0:
+            velocity, spin = np.asarray(kick.v1, dtype=float), np.asarray(kick.spin, dtype=float)
+        else:
+            velocity, spin = launch_velocity_of(kick), launch_spin_of(kick, self.scenario.ball)
+        return np.concatenate([np.asarray(kick.position, float), velocity, spin])
 
     def initial_phase(self, x0: Sequence[float]) -> Phase:
-        """The phase the ball starts in: KICK if there is a kick phase, else from its state."""
+        """The phase the ball starts in: KICK if there is a kick phase, else from its state.
+
+        A ball on the ground (y = 0, not falling) rolls if its contact point does
+        not slip and skids (CONTACT) if it does.
+        """
         if self.scenario.kick.duration > 0:
             return Phase.KICK
         y, vy = x0[1], x0[4]
+        ground = self.scenario.ground
         if self.has_ground and y <= 0.0:
-            if y < 0.0 or vy < -self.scenario.ground.settle_speed:
+            if y < 0.0 or vy < -ground.settle_speed:
                 return Phase.CONTACT
             if vy <= 0.0:
-                return Phase.ROLL
+                slip = slip_velocity(x0[3:6], x0[6:9], self.scenario.ball.diameter)
+                return Phase.CONTACT if math.hypot(slip[0], slip[2]) >= ground.grip_speed else Phase.ROLL
         return Phase.FLIGHT
 
     # -- assembly ----------------------------------------------------------
@@ -289,25 +305,28 @@ class HybridModel:
             return [("kick_end", self.param("kick_duration") - self.t, (x, ca.SX(float(Phase.FLIGHT))), True)]
         if phase == Phase.FLIGHT:
             if self.has_ground:
-                vy = x[4]
+                rolls = ca.logic_and(ca.fabs(x[4]) < self.param("settle_speed"), self._gripping())
                 landing = (
-                    ca.if_else(ca.fabs(vy) < self.param("settle_speed"), self.rolling_reset(), x),
-                    ca.if_else(ca.fabs(vy) < self.param("settle_speed"), float(Phase.ROLL), float(Phase.CONTACT)),
+                    ca.if_else(rolls, self.rolling_reset(), x),
+                    ca.if_else(rolls, float(Phase.ROLL), float(Phase.CONTACT)),
                 )
             else:
                 landing = (x, ca.SX(float(STOP)))
             return [("apex", x[4], same, False), ("touchdown", x[1], landing, True)]
         if phase == Phase.CONTACT:
             vy = x[4]
-            slow = vy < self.param("settle_speed")
+            rolls = ca.logic_and(vy < self.param("settle_speed"), self._gripping())
             takeoff = (
-                ca.if_else(slow, self.rolling_reset(), x),
-                ca.if_else(slow, float(Phase.ROLL), float(Phase.FLIGHT)),
+                ca.if_else(rolls, self.rolling_reset(), x),
+                ca.if_else(rolls, float(Phase.ROLL), float(Phase.FLIGHT)),
             )
             k, m, g = self.param("stiffness"), self.param("mass"), self.param("gravity")
             sag = m * g / k
             vertical_energy = 0.5 * vy**2 + 0.5 * (k / m) * (x[1] + sag) ** 2
-            settled = vertical_energy - 0.5 * self.param("settle_speed") ** 2
+            settled = ca.fmax(
+                vertical_energy - 0.5 * self.param("settle_speed") ** 2,
+                self._slip_squared() - self.param("grip_speed") ** 2,
+            )
             to_roll = (self.rolling_reset(), ca.SX(float(Phase.ROLL)))
             return [
                 ("liftoff", contact_normal_force(ctx), takeoff, True),
@@ -324,6 +343,15 @@ class HybridModel:
             ]
         return []
 
+    def _slip_squared(self) -> ca.SX:
+        """|u|^2 of the contact point's slip velocity ((m/s)^2)."""
+        u = slip_velocity(self.x[3:6], self.x[6:9], self.param("diameter"))
+        return u[0] ** 2 + u[2] ** 2
+
+    def _gripping(self) -> ca.SX:
+        """Whether the contact point slips slower than ``grip_speed``."""
+        return self._slip_squared() < self.param("grip_speed") ** 2
+
     def rolling_reset(self) -> ca.SX:
         """State after the switch to rolling: y = vy = 0, grip by angular momentum about the contact."""
         x = self.x
@@ -335,8 +363,12 @@ class HybridModel:
 
 
 def default_components(scenario: Scenario) -> list[Component]:
-    """Gravity, air drag, the ground (if any) and the foot (if a kick phase)."""
-    components: list[Component] = [Gravity(scenario.air, scenario.ball), AirDrag(scenario.air, scenario.ball)]
+    """Gravity, air drag, Magnus lift and spin decay, the ground (if any) and the foot."""
+    components: list[Component] = [
+        Gravity(scenario.air, scenario.ball),
+        AirDrag(scenario.air, scenario.ball),
+        MagnusLift(scenario.air, scenario.ball),
+    ]
     if scenario.ground.enabled:
         components.append(GroundContact(scenario.ground, scenario.ball))
     components.append(Foot(scenario.kick, scenario.ball))

@@ -4,7 +4,12 @@
 velocities (Eq. 2.1a), :func:`launch_velocity` the velocity from the force
 (Eq. 2.1b); :func:`velocity_components` turns speed and angles into the
 paper's coordinates (Eqs. 2.2-2.4). As a phase, :class:`Foot` applies the
-constant average force P for dt.
+force for dt: constant (the paper's average P) or a half sine
+P pi/2 sin(pi t/dt), whose impulse is the same P dt and whose peak is pi/2
+times the mean, the shape of measured instep kicks (Asai et al. 2002; Shinkai
+et al. 2009). A force acting at the lever arm r from the centre (an
+off-centre contact) adds the torque r x F, so the ball leaves spinning with
+w = w0 + r x (m v2 - m v1) / I.
 """
 
 from __future__ import annotations
@@ -95,12 +100,28 @@ def launch_velocity_of(kick: Kick) -> np.ndarray:
     return velocity_components(kick.v0, math.radians(kick.theta_deg), math.radians(kick.beta_deg))
 
 
+def launch_spin_of(kick: Kick, ball: Ball) -> np.ndarray:
+    """The ball's spin after the kick (rad/s): ``kick.spin`` plus r x (m v2 - m v1) / I.
+
+    Parameters
+    ----------
+    kick : Kick
+        Gives the launch velocity, the velocity before, the lever arm r and the spin w0.
+    ball : Ball
+        Gives m and I = inertia_factor m r_ball^2.
+    """
+    inertia = ball.inertia_factor * ball.mass * ball.radius**2
+    impulse = ball.mass * (launch_velocity_of(kick) - np.asarray(kick.v1, dtype=float))
+    return np.asarray(kick.spin, dtype=float) + np.cross(np.asarray(kick.lever_arm, dtype=float), impulse) / inertia
+
+
 class Foot:
-    """The foot during the kick phase: the constant average force P of Eq. 2.1a.
+    """The foot during the kick phase: the force of Eq. 2.1a, constant or half-sine, at a lever arm.
 
     During the kick the impulse-momentum balance of the paper holds exactly:
     the foot's force is the only one (weight and drag are neglected for the
-    contact time, as Eq. 2.1 assumes), so the ball leaves with v2.
+    contact time, as Eq. 2.1 assumes), so the ball leaves with v2, and with
+    the spin ``kick.spin`` plus the angular impulse of the force about the centre.
     """
 
     name = "kick"
@@ -120,11 +141,19 @@ class Foot:
             ParameterSpec("kick_force_y", float(force[1]), "N", "average kick force P, y component"),
             ParameterSpec("kick_force_z", float(force[2]), "N", "average kick force P, z component"),
             ParameterSpec("kick_duration", self._kick.duration, "s", "foot-ball contact time dt"),
+            ParameterSpec("lever_arm_x", self._kick.lever_arm[0], "m", "foot contact point from the centre, x"),
+            ParameterSpec("lever_arm_y", self._kick.lever_arm[1], "m", "foot contact point from the centre, y"),
+            ParameterSpec("lever_arm_z", self._kick.lever_arm[2], "m", "foot contact point from the centre, z"),
         ]
 
     def contribute(self, ctx: Context) -> Contribution:
-        force = ca.vertcat(ctx.param("kick_force_x"), ctx.param("kick_force_y"), ctx.param("kick_force_z"))
-        return Contribution(force=force)
+        mean = ca.vertcat(ctx.param("kick_force_x"), ctx.param("kick_force_y"), ctx.param("kick_force_z"))
+        if self._kick.profile == "half_sine":
+            force = mean * (math.pi / 2) * ca.sin(math.pi * ctx.t / ctx.param("kick_duration"))
+        else:
+            force = mean
+        lever = ca.vertcat(ctx.param("lever_arm_x"), ctx.param("lever_arm_y"), ctx.param("lever_arm_z"))
+        return Contribution(force=force, torque=ca.cross(lever, force))
 
     def constraints(self, ctx: Context, acceleration: ca.SX, spin_rate: ca.SX) -> ca.SX:
         return ca.SX(0, 1)

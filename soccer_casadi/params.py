@@ -16,7 +16,13 @@ from typing import Any
 #: Standard gravity (m/s^2), CGPM 1901 conventional value.
 STANDARD_GRAVITY = 9.80665
 
-DRAG_MODES = ("paper", "quadratic")
+DRAG_MODES = ("paper", "quadratic", "crisis", "table")
+LIFT_MODES = ("none", "table", "power")
+WIND_PROFILES = ("constant", "log", "table")
+KICK_PROFILES = ("constant", "half_sine")
+#: Default tables in ``models/tables`` (see their citations there).
+DEFAULT_DRAG_TABLE = "cd_goff_carre_2010"
+DEFAULT_LIFT_TABLE = "cl_asai_2007"
 
 
 class ParameterError(ValueError):
@@ -45,6 +51,16 @@ def _check_nonnegative(owner: str, name: str, value: float) -> float:
     if number < 0.0:
         raise ParameterError(f"{owner}.{name} must be >= 0, got {value!r}")
     return number
+
+
+def _check_choice(owner: str, name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise ParameterError(f"{owner}.{name} must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def _check_optional(owner: str, name: str, value: Any) -> float | None:
+    return None if value is None else _check_finite(owner, name, value)
 
 
 def _check_vector(owner: str, name: str, value: Any) -> tuple[float, float, float]:
@@ -99,23 +115,67 @@ class Ball:
 
 @dataclass(frozen=True)
 class Air:
-    """The air and the drag law.
+    """The air: density, drag law, Magnus lift, spin decay and wind.
 
     Attributes
     ----------
     density : float
-        Air density rho (kg/m^3). The paper's sea-level value: 1.221.
+        Air density rho (kg/m^3). The paper's sea-level value: 1.221. Replaced
+        by the standard-atmosphere value when ``altitude``, ``temperature_c``
+        or ``pressure`` is given.
     cd : float
-        Drag coefficient C_d (-). The paper's case study: 0.25 (its ref. [9]).
+        Drag coefficient C_d (-) of the ``paper`` and ``quadratic`` laws. The
+        paper's case study: 0.25 (its ref. [9]).
     drag : str
-        ``"quadratic"`` (F = -K |v| v, the physical law, default) or
-        ``"paper"`` (F_i = -K_i v_i |v_i| per axis, Eqs. 2.7-2.9).
+        ``"quadratic"`` (F = -K |v| v, default), ``"paper"`` (F_i = -K_i v_i |v_i|
+        per axis, Eqs. 2.7-2.9), ``"crisis"`` (the Goff & Carre 2010 fit of
+        C_d(v) with its spinning form) or ``"table"`` (C_d(Re) from ``drag_table``).
     K : tuple of float or None
         Air resistance coefficients (K_x, K_y, K_z) in kg/m. ``None`` derives
         them from Eq. 2.6, K = rho C_d pi d^2 / 8. The quadratic law needs the
-        three equal.
+        three equal; ``crisis`` and ``table`` compute C_d and take no K.
     gravity : float
         Gravitational acceleration g (m/s^2).
+    drag_table : str
+        CSV file (path or name in ``models/tables``) with columns ``reynolds,cd``
+        for ``drag = "table"``.
+    lift : str
+        Magnus lift law: ``"table"`` (C_L(S) from ``lift_table``, default),
+        ``"power"`` (C_L = lift_coefficient S^lift_exponent) or ``"none"``.
+    lift_table : str
+        CSV file with columns ``s,cl`` starting at 0,0.
+    lift_coefficient, lift_exponent : float
+        The power law C_L = a S^b (-). Defaults a = 0.77, b = 0.66: least-squares
+        fit (residuals in C_L) to the five Asai et al. (2007) medians of
+        ``cl_asai_2007.csv`` (S 0.05-0.27); unlike the data it keeps rising above
+        S = 0.27, and for b < 1 its slope is infinite at S = 0.
+    spin_decay : float
+        Aerodynamic spin-decay torque coefficient C_M (-): the torque is
+        -C_M (1/2) rho A r^2 |v_rel| w. Default 0.02 (assumed, see
+        :mod:`soccer_casadi.aero`); 0 switches spin decay off.
+    wind : tuple of float
+        Wind velocity (m/s), x, y, z; for the log profile, the wind at
+        ``wind_reference_height``.
+    wind_profile : str
+        ``"constant"``, ``"log"`` (logarithmic boundary layer over the pitch) or
+        ``"table"`` (``wind`` plus a time table from ``wind_table``).
+    wind_table : str
+        CSV file with columns ``t,wind_x,wind_y,wind_z`` (s, m/s).
+    wind_reference_height : float
+        Height above the ground (m) where ``wind`` is given for the log profile.
+        Default 10 m, the WMO standard anemometer height.
+    wind_roughness : float
+        Aerodynamic roughness length z0 (m) of the log profile. Default 0.03 m,
+        "open flat terrain, grass" (Davenport classification, WMO-No. 8 Annex).
+    altitude : float or None
+        Height above sea level (m): density from the standard atmosphere.
+    temperature_c : float or None
+        Air temperature (degrees Celsius): replaces the standard temperature.
+    pressure : float or None
+        Static air pressure (Pa): replaces the standard pressure.
+    viscosity : float or None
+        Dynamic viscosity mu (Pa s) for the Reynolds number; ``None`` takes
+        Sutherland's law at the (standard or given) temperature.
     """
 
     density: float = 1.221
@@ -123,15 +183,41 @@ class Air:
     drag: str = "quadratic"
     K: tuple[float, float, float] | None = None
     gravity: float = STANDARD_GRAVITY
+    drag_table: str = DEFAULT_DRAG_TABLE
+    lift: str = "table"
+    lift_table: str = DEFAULT_LIFT_TABLE
+    lift_coefficient: float = 0.77
+    lift_exponent: float = 0.66
+    spin_decay: float = 0.02
+    wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wind_profile: str = "constant"
+    wind_table: str = ""
+    wind_reference_height: float = 10.0
+    wind_roughness: float = 0.03
+    altitude: float | None = None
+    temperature_c: float | None = None
+    pressure: float | None = None
+    viscosity: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "density", _check_nonnegative("air", "density", self.density))
         object.__setattr__(self, "cd", _check_nonnegative("air", "cd", self.cd))
         object.__setattr__(self, "gravity", _check_positive("air", "gravity", self.gravity))
-        if self.drag not in DRAG_MODES:
+        _check_choice("air", "drag", self.drag, DRAG_MODES)
+        _check_choice("air", "lift", self.lift, LIFT_MODES)
+        _check_choice("air", "wind_profile", self.wind_profile, WIND_PROFILES)
+        for attr in ("lift_coefficient", "lift_exponent", "wind_reference_height", "wind_roughness"):
+            object.__setattr__(self, attr, _check_positive("air", attr, getattr(self, attr)))
+        object.__setattr__(self, "spin_decay", _check_nonnegative("air", "spin_decay", self.spin_decay))
+        object.__setattr__(self, "wind", _check_vector("air", "wind", self.wind))
+        if self.wind_profile == "table" and not self.wind_table:
+            raise ParameterError("air.wind_profile = 'table' needs air.wind_table, a CSV file t,wind_x,wind_y,wind_z")
+        if self.wind_roughness >= self.wind_reference_height:
             raise ParameterError(
-                f"air.drag must be one of {', '.join(DRAG_MODES)}, got {self.drag!r}"
+                f"air.wind_roughness ({self.wind_roughness} m) must be below "
+                f"air.wind_reference_height ({self.wind_reference_height} m)"
             )
+        self._set_atmosphere()
         if self.K is not None:
             K = self.K
             if isinstance(K, (int, float)):
@@ -145,7 +231,31 @@ class Air:
                     "air.K: per-axis K_x, K_y, K_z needs drag = 'paper'; "
                     "the quadratic law takes one K"
                 )
+            if self.drag in ("crisis", "table"):
+                raise ParameterError(
+                    f"air.K cannot be combined with drag = {self.drag!r}, which computes C_d itself; drop K"
+                )
             object.__setattr__(self, "K", K)
+
+    def _set_atmosphere(self) -> None:
+        from .atmosphere import air_state
+
+        for attr in ("altitude", "temperature_c", "pressure", "viscosity"):
+            object.__setattr__(self, attr, _check_optional("air", attr, getattr(self, attr)))
+        if self.pressure is not None and self.pressure <= 0:
+            raise ParameterError(f"air.pressure must be > 0 Pa, got {self.pressure!r}")
+        if self.viscosity is not None and self.viscosity <= 0:
+            raise ParameterError(f"air.viscosity must be > 0 Pa s, got {self.viscosity!r}")
+        rho, mu = air_state(self.altitude, self.temperature_c, self.pressure)
+        if self.located:
+            object.__setattr__(self, "density", rho)
+        if self.viscosity is None:
+            object.__setattr__(self, "viscosity", mu)
+
+    @property
+    def located(self) -> bool:
+        """Whether the density comes from the standard atmosphere (altitude/temperature/pressure given)."""
+        return any(v is not None for v in (self.altitude, self.temperature_c, self.pressure))
 
     def coefficients(self, ball: Ball) -> tuple[float, float, float]:
         """Air resistance coefficients (K_x, K_y, K_z) in kg/m (Eq. 2.6 unless given)."""
@@ -172,13 +282,17 @@ class Ground:
         Rolling resistance coefficient mu_r (-): the rolling ball feels
         -mu_r N along its velocity.
     friction : float
-        Coulomb friction coefficient mu (-) for sliding contact.
+        Coulomb friction coefficient mu (-) between ball and ground: while the
+        contact point slips, the friction force is mu N against the slip.
     settle_speed : float
         A bounce whose take-off vertical speed is below this (m/s) ends the
         bouncing: the ball rolls. A linear spring-dashpot has a constant
         restitution, so bounces would otherwise never end.
     stop_speed : float
         A rolling ball whose ground speed falls below this (m/s) is at rest.
+    grip_speed : float
+        A skidding ball whose contact-point slip speed falls below this (m/s)
+        grips: it rolls without slipping from then on.
     source : str
         Where the numbers come from.
     """
@@ -190,12 +304,13 @@ class Ground:
     friction: float = 0.6
     settle_speed: float = 0.05
     stop_speed: float = 1e-3
+    grip_speed: float = 0.01
     source: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"ground.name must be a non-empty string, got {self.name!r}")
-        for attr in ("stiffness", "settle_speed", "stop_speed"):
+        for attr in ("stiffness", "settle_speed", "stop_speed", "grip_speed"):
             object.__setattr__(self, attr, _check_positive("ground", attr, getattr(self, attr)))
         for attr in ("damping", "rolling_resistance", "friction"):
             object.__setattr__(self, attr, _check_nonnegative("ground", attr, getattr(self, attr)))
@@ -227,6 +342,18 @@ class Kick:
         Ball velocity before the kick (m/s); (0, 0, 0) is a ball at rest.
     position : tuple of float
         Ball centre at t = 0 (m); y is the height above the resting height.
+    spin : tuple of float
+        Angular velocity of the ball (rad/s) at t = 0; with no lever arm it is
+        the launch spin.
+    lever_arm : tuple of float
+        Vector (m) from the ball's centre to the point where the foot's force
+        acts. An off-centre contact gives the ball the angular impulse
+        r x (m v2 - m v1) on top of ``spin``: |r| of about 3.5 cm off the
+        centre line turns a 24 m/s kick into about 100 rad/s.
+    profile : str
+        Force profile of the kick phase: ``"constant"`` (the paper's average
+        force P) or ``"half_sine"`` (P pi/2 sin(pi t / dt): same impulse, peak
+        pi/2 times the mean, the shape of measured instep kicks).
     """
 
     v0: float = 20.0
@@ -235,6 +362,9 @@ class Kick:
     duration: float = 0.0
     v1: tuple[float, float, float] = (0.0, 0.0, 0.0)
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    spin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    lever_arm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    profile: str = "constant"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "v0", _check_nonnegative("kick", "v0", self.v0))
@@ -243,6 +373,9 @@ class Kick:
         object.__setattr__(self, "duration", _check_nonnegative("kick", "duration", self.duration))
         object.__setattr__(self, "v1", _check_vector("kick", "v1", self.v1))
         object.__setattr__(self, "position", _check_vector("kick", "position", self.position))
+        object.__setattr__(self, "spin", _check_vector("kick", "spin", self.spin))
+        object.__setattr__(self, "lever_arm", _check_vector("kick", "lever_arm", self.lever_arm))
+        _check_choice("kick", "profile", self.profile, KICK_PROFILES)
         if not -90.0 <= self.theta_deg <= 90.0:
             raise ParameterError(f"kick.theta_deg must lie in [-90, 90] degrees, got {self.theta_deg!r}")
 
