@@ -1,0 +1,303 @@
+/* Values, validation, initialisation and events of one ball FMU instance. */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "soccer_instance.h"
+#include "soccer_solver.h"
+
+void sc_log(SoccerInstance *inst, ScStatus status, const char *category, const char *format, ...) {
+    char message[1024];
+    va_list args;
+    if (!inst->logger) return;
+    if (status >= SC_DISCARD ? !inst->log_errors : !inst->log_events) return;
+    va_start(args, format);
+    vsnprintf(message, sizeof message, format, args);
+    va_end(args);
+    inst->logger(inst->environment, status, category, message);
+}
+
+void sc_defaults(SoccerInstance *inst) {
+    SoccerSnapshot *s = &inst->s;
+    memset(s, 0, sizeof *s);
+    s->magic = SC_SNAPSHOT_MAGIC;
+    s->size = (unsigned)sizeof *s;
+    memcpy(s->q, SM_Q_START, sizeof s->q);
+    memcpy(s->u, SM_U_START, sizeof s->u);
+    memcpy(s->x_start, SM_X_START, sizeof s->x_start);
+    memcpy(s->x, SM_X_START, sizeof s->x);
+    memcpy(s->p, SM_P_NOMINAL, sizeof s->p);
+    s->phase = SM_FLIGHT;
+}
+
+int sc_is_real_vr(unsigned vr) {
+    return vr < SM_VR_END && vr != SM_VR_PHASE;
+}
+
+static const char *state_name(int i) {
+    static const char *names[] = {"x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"};
+    return names[i];
+}
+
+/* Put the current inputs into the parameter vector (constant within a step). */
+static void apply_inputs(SoccerSnapshot *s) {
+    for (int i = 0; i < 3; i++) s->p[SM_WIND_TO_P[i]] = s->u[i];
+}
+
+ScStatus sc_get_phase(SoccerInstance *inst, unsigned vr, int *value) {
+    if (vr != SM_VR_PHASE) {
+        sc_log(inst, SC_ERROR, "logStatusError", "unknown integer value reference %u (the only one is %d, phase)", vr,
+               SM_VR_PHASE);
+        return SC_ERROR;
+    }
+    *value = inst->s.phase;
+    return SC_OK;
+}
+
+ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value) {
+    SoccerSnapshot *s = &inst->s;
+    int calculated = (vr >= SM_VR_STATES && vr < SM_VR_INPUTS) || (vr >= SM_VR_INDICATORS && vr < SM_VR_END);
+    if (calculated && !s->initialized && sc_initialize(inst, 0) != SC_OK) return SC_ERROR;
+    if (vr == 0) {
+        *value = s->t;
+    } else if (vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX) {
+        *value = s->x[vr - SM_VR_STATES];
+    } else if (vr >= SM_VR_DERIVATIVES && vr < SM_VR_DERIVATIVES + SM_NX) {
+        double xdot[SM_NX];
+        if (sc_derivatives(inst, xdot) != SC_OK) return SC_ERROR;
+        *value = xdot[vr - SM_VR_DERIVATIVES];
+    } else if (vr >= SM_VR_FORCES && vr < SM_VR_FORCES + SM_NF) {
+        double f[SM_NF];
+        apply_inputs(s);
+        if (s->stopped || s->phase == SM_REST) {
+            int phase = s->stopped ? SM_FLIGHT : SM_REST;
+            if (sm_forces(phase, s->t, s->x, s->p, f)) goto failed;
+        } else if (sm_forces(s->phase, s->t, s->x, s->p, f)) {
+            goto failed;
+        }
+        *value = f[vr - SM_VR_FORCES];
+    } else if (vr >= SM_VR_INPUTS && vr < SM_VR_INPUTS + 3) {
+        *value = s->u[vr - SM_VR_INPUTS];
+    } else if (vr >= SM_VR_PARAMETERS && vr < SM_VR_PARAMETERS + SM_NQ) {
+        *value = s->q[vr - SM_VR_PARAMETERS];
+    } else if (vr >= SM_VR_INDICATORS && vr < SM_VR_INDICATORS + SM_NZ) {
+        double z[SM_NZ];
+        if (sc_event_indicators(inst, z) != SC_OK) return SC_ERROR;
+        *value = z[vr - SM_VR_INDICATORS];
+    } else {
+        sc_log(inst, SC_ERROR, "logStatusError", "unknown real value reference %u (valid: 0 to %d except %d)", vr,
+               SM_VR_END - 1, SM_VR_PHASE);
+        return SC_ERROR;
+    }
+    return SC_OK;
+failed:
+    sc_log(inst, SC_ERROR, "logStatusError", "the model's force functions failed at t = %g s", s->t);
+    return SC_ERROR;
+}
+
+static ScStatus check_parameter(SoccerInstance *inst, int i, double value) {
+    if (SM_Q_SIGN[i] == 2 && !(value > 0)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "parameter %s must be > 0, got %g", SM_Q_NAMES[i], value);
+        return SC_ERROR;
+    }
+    if (SM_Q_SIGN[i] == 1 && !(value >= 0)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "parameter %s must be >= 0, got %g", SM_Q_NAMES[i], value);
+        return SC_ERROR;
+    }
+    return SC_OK;
+}
+
+ScStatus sc_set_real(SoccerInstance *inst, unsigned vr, double value) {
+    SoccerSnapshot *s = &inst->s;
+    if (!sc_is_real_vr(vr)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "unknown real value reference %u (valid: 0 to %d except %d)", vr,
+               SM_VR_END - 1, SM_VR_PHASE);
+        return SC_ERROR;
+    }
+    if (!isfinite(value)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "value reference %u: %g is not a finite number", vr, value);
+        return SC_ERROR;
+    }
+    if (vr >= SM_VR_INPUTS && vr < SM_VR_INPUTS + 3) {
+        s->u[vr - SM_VR_INPUTS] = value;
+        if (s->initialized) apply_inputs(s);
+        return SC_OK;
+    }
+    if (vr >= SM_VR_PARAMETERS && vr < SM_VR_PARAMETERS + SM_NQ) {
+        int i = (int)(vr - SM_VR_PARAMETERS);
+        if (s->initialized) {
+            sc_log(inst, SC_ERROR, "logStatusError",
+                   "parameter %s is fixed (not tunable): set it before exiting initialisation mode", SM_Q_NAMES[i]);
+            return SC_ERROR;
+        }
+        if (check_parameter(inst, i, value) != SC_OK) return SC_ERROR;
+        s->q[i] = value;
+        return SC_OK;
+    }
+    if (vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX && SM_X_EXACT[vr - SM_VR_STATES] && !s->initialized) {
+        s->x_start[vr - SM_VR_STATES] = value;
+        return SC_OK;
+    }
+    sc_log(inst, SC_ERROR, "logStatusError", "value reference %u cannot be set now: it is %s", vr,
+           vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX
+               ? (SM_X_EXACT[vr - SM_VR_STATES] ? "a state, settable only before initialisation ends"
+                                                : "a velocity state computed from v0, theta0 and beta0")
+               : "calculated by the model");
+    return SC_ERROR;
+}
+
+static void arm_guards(SoccerInstance *inst) {
+    SoccerSnapshot *s = &inst->s;
+    double g[SM_NZ];
+    for (int j = 0; j < SM_NZ; j++) s->disarmed[j] = 0;
+    if (s->stopped || sm_guards(s->phase, s->t, s->x, s->p, g)) return;
+    for (int j = 0; j < SM_NZ; j++) s->was_positive[j] = g[j] > 0;
+}
+
+ScStatus sc_initialize(SoccerInstance *inst, int lock) {
+    SoccerSnapshot *s = &inst->s;
+    double p[SM_NP];
+    memcpy(p, SM_P_NOMINAL, sizeof p);
+    for (int i = 0; i < SM_NQ; i++) {
+        if (check_parameter(inst, i, s->q[i]) != SC_OK) return SC_ERROR;
+        if (SM_Q_TO_P[i] >= 0) p[SM_Q_TO_P[i]] = s->q[i];
+    }
+    for (int i = 0; i < 3; i++) p[SM_WIND_TO_P[i]] = s->u[i];
+    if (sm_start(s->q[0], s->q[1], s->q[2], s->x_start, p, s->x, s->p, &s->phase)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "the initial state could not be computed from these parameters");
+        return SC_ERROR;
+    }
+    s->stopped = 0;
+    s->fresh = 1;
+    s->n_events = 0;
+    s->h_solver = 0;
+    if (!lock) return SC_OK;
+    s->initialized = 1;
+    arm_guards(inst);
+    sc_log(inst, SC_OK, "logEvents", "initialised at t = %g s in phase %d, v = (%g, %g, %g) m/s", s->t, s->phase,
+           s->x[3], s->x[4], s->x[5]);
+    return SC_OK;
+}
+
+ScStatus sc_derivatives(SoccerInstance *inst, double *xdot) {
+    SoccerSnapshot *s = &inst->s;
+    if (s->stopped) {
+        for (int i = 0; i < SM_NX; i++) xdot[i] = 0;
+        return SC_OK;
+    }
+    apply_inputs(s);
+    if (sm_rhs(s->phase, s->t, s->x, s->p, xdot)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "the right-hand side of phase %d is not finite at t = %g s", s->phase,
+               s->t);
+        return SC_ERROR;
+    }
+    return SC_OK;
+}
+
+ScStatus sc_event_indicators(SoccerInstance *inst, double *z) {
+    SoccerSnapshot *s = &inst->s;
+    if (s->stopped) {
+        for (int j = 0; j < SM_NZ; j++) z[j] = 1;
+        return SC_OK;
+    }
+    apply_inputs(s);
+    if (sm_guards(s->phase, s->t, s->x, s->p, z)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "the guards of phase %d are not finite at t = %g s", s->phase, s->t);
+        return SC_ERROR;
+    }
+    return SC_OK;
+}
+
+/* The guard that fires now, or -1 (the rules of soccer_casadi/simulate.py). */
+static int firing_guard(SoccerSnapshot *s, const double *g, const double *r) {
+    for (int j = 0; j < SM_N_GUARDS[s->phase]; j++) {
+        if (s->disarmed[j]) continue;
+        if (s->fresh ? (g[j] <= 0 && r[j] < 0) : (s->was_positive[j] && g[j] <= 0)) return j;
+    }
+    return -1;
+}
+
+ScStatus sc_fire(SoccerInstance *inst, int j) {
+    SoccerSnapshot *s = &inst->s;
+    double x_plus[SM_NX];
+    int next, before = s->phase;
+    if (sm_reset(s->phase, j, s->t, s->x, s->p, x_plus, &next)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "the reset of guard %d in phase %d failed at t = %.15g s", j,
+               s->phase, s->t);
+        return SC_ERROR;
+    }
+    s->n_events++;
+    if (next == SM_STOP) {
+        s->stopped = 1;
+        sc_log(inst, SC_OK, "logEvents", "t = %.12g s: guard %d of phase %d fired: the simulation ends", s->t, j,
+               before);
+        return SC_OK;
+    }
+    memcpy(s->x, x_plus, sizeof x_plus);
+    s->phase = next;
+    s->fresh = 1;
+    for (int k = 0; k < SM_NZ; k++) s->disarmed[k] = 0;
+    if (!SM_GUARD_SWITCHING[before * SM_NZ + j]) s->disarmed[j] = 1;
+    sc_log(inst, SC_OK, "logEvents", "t = %.12g s: guard %d of phase %d fired, now phase %d at (%g, %g, %g) m", s->t,
+           j, before, next, s->x[0], s->x[1], s->x[2]);
+    return SC_OK;
+}
+
+ScStatus sc_event_update(SoccerInstance *inst, int *again, int *terminate, int *states_changed) {
+    SoccerSnapshot *s = &inst->s;
+    double g[SM_NZ], r[SM_NZ];
+    int j;
+    *again = 0;
+    *terminate = s->stopped;
+    *states_changed = 0;
+    if (s->stopped) return SC_OK;
+    apply_inputs(s);
+    if (sm_guards(s->phase, s->t, s->x, s->p, g) || sm_rates(s->phase, s->t, s->x, s->p, r)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "the guards of phase %d are not finite at t = %g s", s->phase, s->t);
+        return SC_ERROR;
+    }
+    j = firing_guard(s, g, r);
+    if (j < 0) {
+        for (int k = 0; k < SM_NZ; k++) {
+            s->disarmed[k] = s->disarmed[k] && g[k] <= 0;
+            s->was_positive[k] = g[k] > 0;
+        }
+        s->fresh = 0;
+        return SC_OK;
+    }
+    if (sc_fire(inst, j) != SC_OK) return SC_ERROR;
+    *states_changed = 1;
+    *terminate = s->stopped;
+    *again = !s->stopped;
+    return SC_OK;
+}
+
+ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_occurred) {
+    SoccerSnapshot *s = &inst->s;
+    double t_end = s->t + h;
+    long events = s->n_events;
+    int again, changed;
+    apply_inputs(s);
+    while (!s->stopped) {
+        if (s->fresh) { /* immediate events at a phase start */
+            int iterations = 0;
+            do {
+                if (sc_event_update(inst, &again, terminate, &changed) != SC_OK) return SC_ERROR;
+                if (++iterations > 100) {
+                    sc_log(inst, SC_ERROR, "logStatusError", "more than 100 events at t = %g s: the model chatters",
+                           s->t);
+                    return SC_ERROR;
+                }
+            } while (again);
+        }
+        if (s->stopped || s->t >= t_end) break;
+        /* to the next event (fired there) or to t_end */
+        if (solver_advance(inst, t_end) != SC_OK) return SC_ERROR;
+    }
+    *event_occurred = s->n_events != events;
+    *terminate = s->stopped;
+    if (!s->stopped) s->t = t_end;
+    s->last_successful_time = s->t;
+    return SC_OK;
+}

@@ -1,0 +1,84 @@
+/* One instance of the ball FMU, independent of the FMI version.
+ *
+ * soccer_fmi2.c and soccer_fmi3.c implement the FMI state machines on top of
+ * this: they check which call is allowed when, and translate statuses. This
+ * layer owns the values (parameters, inputs, states, phase), validates every
+ * value it is given, and carries out initialisation, event handling (the
+ * hybrid automaton's guards and resets) and co-simulation steps.
+ *
+ * All data that make up the FMU state live in SoccerSnapshot, a plain struct
+ * without pointers: get/set/serialise FMU state copy it byte for byte.
+ */
+#ifndef SOCCER_INSTANCE_H
+#define SOCCER_INSTANCE_H
+
+#include <stddef.h>
+
+#include "soccer_model.h"
+
+typedef enum { SC_OK = 0, SC_WARNING = 1, SC_DISCARD = 2, SC_ERROR = 3 } ScStatus;
+
+/* Logger: status, category ("logEvents", "logStatusError", ...), message. */
+typedef void (*ScLogger)(void *environment, ScStatus status, const char *category, const char *message);
+
+typedef struct {
+    unsigned magic;       /* SC_SNAPSHOT_MAGIC: identifies a serialised state */
+    unsigned size;        /* sizeof(SoccerSnapshot) */
+    int initialized;      /* parameters locked, p and x valid */
+    double q[SM_NQ];      /* FMU parameters (SI, angles in deg) */
+    double u[3];          /* wind inputs (m/s) */
+    double x_start[SM_NX];
+    double t;             /* time (s) */
+    double x[SM_NX];      /* continuous state */
+    double p[SM_NP];      /* model parameter vector */
+    int phase;            /* current phase code */
+    int stopped;          /* the automaton reached STOP (touchdown without ground) */
+    int fresh;            /* the phase just began: check for immediate events */
+    int disarmed[SM_NZ];  /* guards that fired without switching phase and are still <= 0 */
+    int was_positive[SM_NZ];
+    double h_solver;      /* last internal step size of the co-simulation solver (s) */
+    double start_time, stop_time;
+    int stop_time_defined;
+    double last_successful_time;
+    long n_events;
+} SoccerSnapshot;
+
+#define SC_SNAPSHOT_MAGIC 0x50CCE12Bu
+
+typedef struct {
+    char name[256];
+    ScLogger logger;
+    void *environment;
+    int log_events;  /* whether logEvents messages are passed on */
+    int log_errors;  /* whether error messages are passed on */
+    int machine_state; /* the FMI state machine's state (owned by the API layer, not part of an FMU state) */
+    int interface_type; /* model exchange or co-simulation (owned by the API layer) */
+    SoccerSnapshot s;
+} SoccerInstance;
+
+void sc_defaults(SoccerInstance *inst);
+void sc_log(SoccerInstance *inst, ScStatus status, const char *category, const char *format, ...);
+
+/* Values by value reference. */
+ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value);
+ScStatus sc_set_real(SoccerInstance *inst, unsigned vr, double value);
+ScStatus sc_get_phase(SoccerInstance *inst, unsigned vr, int *value);
+int sc_is_real_vr(unsigned vr);
+
+/* Initialisation: compute p, x0 and the initial phase from the parameters;
+ * lock = 1 ends initialisation (parameters become fixed). */
+ScStatus sc_initialize(SoccerInstance *inst, int lock);
+
+/* Model exchange. */
+ScStatus sc_derivatives(SoccerInstance *inst, double *xdot);
+ScStatus sc_event_indicators(SoccerInstance *inst, double *z);
+/* One event iteration: fires at most one guard; *again = another may follow. */
+ScStatus sc_event_update(SoccerInstance *inst, int *again, int *terminate, int *states_changed);
+
+/* Apply the reset of guard j of the current phase at the current (t, x). */
+ScStatus sc_fire(SoccerInstance *inst, int j);
+
+/* Co-simulation: advance from s.t by h, locating and firing every event. */
+ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_occurred);
+
+#endif

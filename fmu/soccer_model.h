@@ -1,0 +1,33 @@
+/* The model functions of the ball, as the FMI wrapper sees them.
+ *
+ * Thin, reentrant wrappers around the CasADi-generated functions in
+ * model_functions.c (sc_rhs, sc_guards, sc_rates, sc_reset, sc_forces,
+ * sc_start; see soccer_casadi/fmu_model_code.py). Work memory lives on the
+ * caller's stack, so any number of instances may call them.
+ *
+ * State x = (x, y, z, vx, vy, vz, wx, wy, wz) in m, m/s, rad/s; t in s;
+ * p the model's parameter vector (SI). Every function returns 0 on success
+ * and nonzero if the generated code failed or produced a non-finite value.
+ */
+#ifndef SOCCER_MODEL_H
+#define SOCCER_MODEL_H
+
+#include "model_config.h"
+
+/* Phase codes, as soccer_casadi.components.Phase; SM_STOP ends the simulation. */
+enum { SM_KICK = 0, SM_FLIGHT = 1, SM_CONTACT = 2, SM_ROLL = 3, SM_REST = 4, SM_STOP = -1 };
+
+int sm_rhs(int phase, double t, const double *x, const double *p, double *xdot);
+/* SM_NZ guard values of `phase` (unused entries 1; an event where one crosses + to -). */
+int sm_guards(int phase, double t, const double *x, const double *p, double *g);
+/* SM_NZ guard rates dg/dt along the phase's dynamics (unused entries 0). */
+int sm_rates(int phase, double t, const double *x, const double *p, double *r);
+/* Reset map of guard j of `phase`: state after the event and the next phase code. */
+int sm_reset(int phase, int j, double t, const double *x, const double *p, double *x_plus, int *next_phase);
+/* SM_NF force components (N), three per model component. */
+int sm_forces(int phase, double t, const double *x, const double *p, double *f);
+/* Initial state, effective parameters and phase from v0 (m/s), theta0, beta0 (deg). */
+int sm_start(double v0, double theta0_deg, double beta0_deg, const double *x_start, const double *p,
+             double *x0, double *p_effective, int *phase0);
+
+#endif
