@@ -120,11 +120,33 @@ class Simulator:
 
     def __init__(self, model: HybridModel, rtol: float = 1e-10, atol: float = 1e-10) -> None:
         self.model = model
+        self._grip = ca.Function("grip", [model.x, model.p], [model.rolling_reset()]) if model.has_ground else None
         self._steppers = {
             phase: _build_stepper(model, pm, rtol, atol)
             for phase, pm in model.phases.items()
             if phase != Phase.REST
         }
+
+    def integrate_phase(self, phase: Phase, x0, duration: float, t0: float = 0.0, p=None) -> np.ndarray:
+        """State after ``duration`` seconds in one phase, its guards ignored.
+
+        For reading a model where an event would have switched it, e.g. the
+        flight continued below y = 0 as the seed paper read its Table 1.
+
+        Parameters
+        ----------
+        phase : Phase
+        x0 : array_like
+            State at ``t0`` (9,).
+        duration : float
+            Integration span (s), >= 0.
+        t0 : float
+            Start time (s).
+        p : array_like, optional
+            Parameter vector; defaults to the nominal values.
+        """
+        p = self.model.layout.values() if p is None else np.asarray(p, dtype=float).reshape(-1)
+        return self._steppers[phase].advance(np.asarray(x0, dtype=float).reshape(-1), p, t0, duration)[0]
 
     def run(
         self,
@@ -167,6 +189,8 @@ class Simulator:
             raise SimulationError(f"t_end and dt must be > 0 s, got t_end={t_end!r}, dt={dt!r}")
         run = _Run(self, p)
         phase = model.initial_phase(x)
+        if phase == Phase.ROLL:
+            x = np.asarray(self._grip(x, p), dtype=float).reshape(-1)
         run.sample(0.0, x, phase)
         t = 0.0
         grid = _OutputGrid(dt, t_end)

@@ -1,0 +1,118 @@
+"""Events are located exactly, never missed, and do not depend on the output sampling."""
+
+import numpy as np
+import pytest
+
+from soccer_casadi import Air, Ground, Kick, Phase, Scenario, Settings, simulate
+from soccer_casadi.config import load_ground
+
+
+def _bouncing(ground: Ground, dt: float, v0=12.0, theta=40.0, t_end=30.0) -> Scenario:
+    return Scenario(
+        air=Air(drag="quadratic"),
+        ground=ground,
+        kick=Kick(v0=v0, theta_deg=theta, beta_deg=10.0),
+        settings=Settings(t_end=t_end, dt=dt),
+    )
+
+
+def _signature(trajectory):
+    return [e.kind for e in trajectory.events], np.array([e.t for e in trajectory.events])
+
+
+def test_event_list_does_not_depend_on_output_sampling():
+    coarse = simulate(_bouncing(load_ground("rigid"), dt=0.5))
+    fine = simulate(_bouncing(load_ground("rigid"), dt=0.001))
+    kinds_coarse, times_coarse = _signature(coarse)
+    kinds_fine, times_fine = _signature(fine)
+    assert kinds_coarse == kinds_fine
+    # Bitwise equal: the integration never sees the output grid.
+    np.testing.assert_array_equal(times_coarse, times_fine)
+    assert len(coarse.t) < len(fine.t) / 50
+
+
+def test_multi_bounce_kick_ends_at_rest_with_every_bounce():
+    trajectory = simulate(_bouncing(load_ground("rigid"), dt=0.01))
+    kinds = [e.kind for e in trajectory.events]
+    assert kinds[-2:] == ["rolling", "rest"]
+    touchdowns = trajectory.events_of("touchdown")
+    assert len(touchdowns) >= 10
+    # Every touchdown is followed by the end of that contact, every flight has one apex.
+    for i, event in enumerate(trajectory.events[:-2]):
+        if event.kind == "touchdown":
+            assert trajectory.events[i + 1].kind in ("liftoff", "rolling")
+        if event.kind == "liftoff":
+            assert trajectory.events[i + 1].kind in ("apex", "touchdown")
+    # Between touchdown and lift-off the ball is below its resting height; in flight
+    # the sampled height never goes below zero without a touchdown.
+    flight = trajectory.phase == Phase.FLIGHT
+    contact = trajectory.phase == Phase.CONTACT
+    assert np.all(trajectory.position[contact, 1] <= 1e-12)
+    rising_from_contact = np.concatenate([[False], (trajectory.phase[1:] == Phase.FLIGHT) & (trajectory.phase[:-1] == Phase.CONTACT)])
+    assert np.all(trajectory.position[flight & ~rising_from_contact, 1] >= -2e-3)
+    # Rest: zero velocity, on the ground, and the trajectory ends there.
+    rest = trajectory.rest
+    assert rest is not None and rest.t == trajectory.t[-1]
+    np.testing.assert_array_equal(trajectory.state[-1, 3:], 0.0)
+
+
+def test_bounce_times_converge_under_a_finer_internal_step(monkeypatch):
+    """A much finer internal step finds the same events: none was skipped."""
+    reference = simulate(_bouncing(load_ground("turf"), dt=0.05))
+    hybrid = __import__("soccer_casadi.hybrid", fromlist=["x"])
+    monkeypatch.setattr(hybrid, "FLIGHT_MAX_STEP", 0.005)
+    monkeypatch.setattr(hybrid, "CONTACT_STEPS_PER_PERIOD", 128)
+    monkeypatch.setattr(hybrid, "ROLL_MAX_STEP", 0.01)
+    refined = simulate(_bouncing(load_ground("turf"), dt=0.05))
+    kinds_ref, times_ref = _signature(reference)
+    kinds_fine, times_fine = _signature(refined)
+    assert kinds_ref == kinds_fine
+    np.testing.assert_allclose(times_ref, times_fine, atol=1e-8)
+
+
+def test_stiff_ground_still_works():
+    stiff = Ground(name="steel", stiffness=1e6, damping=30.0, rolling_resistance=0.05)
+    trajectory = simulate(_bouncing(stiff, dt=0.01))
+    contact_times = [
+        lift.t - down.t
+        for down, lift in zip(trajectory.events_of("touchdown"), trajectory.events_of("liftoff"))
+    ]
+    # Half a period of sqrt(k/m): pi * sqrt(0.43 / 1e6) = 2.06 ms, a little less with damping.
+    assert contact_times[0] == pytest.approx(np.pi * np.sqrt(0.43 / 1e6), rel=0.05)
+    assert trajectory.rest is not None
+
+
+def test_ball_pushed_along_the_ground_grips_and_rolls_to_rest():
+    """Rolling DAE against the closed form of a shell under rolling resistance."""
+    turf = load_ground("turf")
+    scenario = Scenario(
+        air=Air(drag="paper", K=(0.0, 0.0, 0.0)),
+        ground=turf,
+        kick=Kick(v0=3.3, theta_deg=0.0, beta_deg=20.0),
+        settings=Settings(t_end=30.0),
+    )
+    trajectory = simulate(scenario)
+    assert [e.kind for e in trajectory.events] == ["rest"]
+    assert trajectory.phase[0] == Phase.ROLL
+    f = scenario.ball.inertia_factor
+    g = scenario.air.gravity
+    # Without spin at first, the ball grips at once, keeping its angular momentum
+    # about the contact point: v = v0 / (1 + f). Then a = mu_r g / (1 + f).
+    v_roll = 3.3 / (1 + f)
+    deceleration = turf.rolling_resistance * g / (1 + f)
+    assert np.linalg.norm(trajectory.velocity[0]) == pytest.approx(v_roll, rel=1e-12)
+    np.testing.assert_allclose(trajectory.spin[0], [trajectory.velocity[0, 2] / 0.1143, 0, -trajectory.velocity[0, 0] / 0.1143], rtol=1e-12)
+    assert trajectory.rest.t == pytest.approx(v_roll / deceleration, abs=turf.stop_speed / deceleration)
+    assert trajectory.horizontal_distance(trajectory.rest) == pytest.approx(v_roll**2 / (2 * deceleration), abs=1e-5)
+    # The normal force is the weight; y stays 0 (a genuine DAE phase).
+    np.testing.assert_allclose(trajectory.forces["contact"][:-1, 1], scenario.ball.mass * g, rtol=1e-9)
+    np.testing.assert_allclose(trajectory.position[:, 1], 0.0, atol=1e-12)
+
+
+def test_no_ground_stops_at_the_first_touchdown():
+    trajectory = simulate(
+        Scenario(kick=Kick(v0=20.0, theta_deg=30.0, beta_deg=30.0), settings=Settings(t_end=10.0))
+    )
+    assert [e.kind for e in trajectory.events] == ["apex", "touchdown"]
+    assert trajectory.t[-1] == trajectory.landing.t
+    assert trajectory.position[-1, 1] == pytest.approx(0.0, abs=1e-9)

@@ -1,0 +1,66 @@
+"""Properties that hold for every kick (hypothesis explores the kick space)."""
+
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from soccer_casadi import Air, Kick, Phase, Scenario, Settings, simulate
+from soccer_casadi.config import load_ground
+
+speeds = st.floats(min_value=2.0, max_value=35.0)
+elevations = st.floats(min_value=5.0, max_value=70.0)
+orientations = st.floats(min_value=-60.0, max_value=60.0)
+grounds = st.sampled_from(["rigid", "turf", "grass"])
+drags = st.sampled_from(["paper", "quadratic"])
+
+
+def mechanical_energy(trajectory, scenario) -> np.ndarray:
+    """Kinetic + rotational + potential + contact-spring energy (J) at every sample."""
+    m = scenario.ball.mass
+    inertia = scenario.ball.inertia_factor * m * scenario.ball.radius**2
+    v2 = np.sum(trajectory.velocity**2, axis=1)
+    w2 = np.sum(trajectory.spin**2, axis=1)
+    y = trajectory.position[:, 1]
+    spring = np.where(trajectory.phase == Phase.CONTACT, 0.5 * scenario.ground.stiffness * np.minimum(y, 0.0) ** 2, 0.0)
+    return 0.5 * m * v2 + 0.5 * inertia * w2 + m * scenario.air.gravity * y + spring
+
+
+@settings(max_examples=12, deadline=None)
+@given(speeds, elevations, orientations, grounds, drags)
+def test_energy_never_rises_without_wind_or_kick(v0, theta, beta, ground, drag):
+    scenario = Scenario(
+        air=Air(drag=drag),
+        ground=load_ground(ground),
+        kick=Kick(v0=v0, theta_deg=theta, beta_deg=beta),
+        settings=Settings(t_end=20.0, dt=0.02),
+    )
+    trajectory = simulate(scenario)
+    energy = mechanical_energy(trajectory, scenario)
+    scale = energy[0] + scenario.ball.mass * scenario.air.gravity * 1.0
+    assert np.all(np.diff(energy) <= 1e-8 * scale)
+    assert energy[-1] < energy[0]
+
+
+@settings(max_examples=8, deadline=None)
+@given(speeds, elevations, st.floats(min_value=1.0, max_value=60.0), drags)
+def test_mirrored_orientation_mirrors_z(v0, theta, beta, drag):
+    def run(b):
+        return simulate(
+            Scenario(air=Air(drag=drag), ground=load_ground("turf"), kick=Kick(v0=v0, theta_deg=theta, beta_deg=b), settings=Settings(t_end=20.0))
+        )
+
+    left, right = run(beta), run(-beta)
+    assert [e.kind for e in left.events] == [e.kind for e in right.events]
+    np.testing.assert_allclose([e.t for e in left.events], [e.t for e in right.events], rtol=1e-9, atol=1e-9)
+    mirror = np.array([1.0, 1.0, -1.0])
+    for a, b in zip(left.events, right.events):
+        np.testing.assert_allclose(a.position, b.position * mirror, atol=1e-7)
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.floats(min_value=8.0, max_value=35.0), elevations, orientations, drags, st.floats(min_value=0.002, max_value=0.02))
+def test_doubling_K_shortens_the_range(v0, theta, beta, drag, K):
+    def landing_range(k):
+        trajectory = simulate(Scenario(air=Air(drag=drag, K=(k, k, k)), kick=Kick(v0=v0, theta_deg=theta, beta_deg=beta)))
+        return trajectory.horizontal_distance(trajectory.landing)
+
+    assert landing_range(2 * K) < landing_range(K)
