@@ -94,9 +94,16 @@ def build_section(kind: str, values: dict[str, Any], origin: str) -> Any:
             f"{origin}: unknown key(s) {', '.join(unknown)} in [{kind}]; "
             f"allowed: {', '.join(sorted(names))}"
         )
-    for key in ("K", "v1", "position"):
+    for key in ("K", "v1", "position", "wind", "spin", "lever_arm"):
         if isinstance(values.get(key), list):
             values[key] = tuple(values[key])
+    if kind == "air" and "density" in values:
+        located = sorted(k for k in ("altitude", "temperature_c", "pressure") if values.get(k) is not None)
+        if located:
+            raise ParameterError(
+                f"{origin}: [air] gives both density and {', '.join(located)}; "
+                "give density, or let the standard atmosphere compute it, not both"
+            )
     return cls(**values)
 
 
