@@ -340,7 +340,7 @@ class FlightProblem:
         self.scenario = scenario
         self.bounds = bounds or KickBounds()
         self.model = HybridModel(scenario)
-        self.dynamics = PhaseDynamics(self.model, Phase.FLIGHT)
+        self.dynamics = PhaseDynamics(self.model, Phase.FLIGHT, zero_spin=self.bounds.max_spin == 0)
         self.start = np.asarray(scenario.kick.position, float)
         self._simulator: Simulator | None = None
         self.notes: list[str] = []
@@ -470,7 +470,7 @@ class FlightProblem:
                 bool(stats.get("success", False)),
                 int(stats.get("iter_count", -1)),
                 elapsed,
-                solver.build_time_s if built and not results else 0.0,
+                solver.build_time_s if built else 0.0,
             )
             results.append((elevation, out, report))
         summary = [

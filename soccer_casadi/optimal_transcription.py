@@ -71,20 +71,33 @@ class PhaseDynamics:
     model : HybridModel
     phase : Phase
         The phase whose ``rhs`` is used (FLIGHT or KICK).
+    zero_spin : bool
+        Hold the spin at zero (for problems without spin). Done only when
+        w = 0 is invariant (dw/dt vanishes at w = 0, so an unspun ball never
+        starts spinning); the Magnus terms then drop out of the expressions
+        exactly instead of being integrated as zeros.
     """
 
-    def __init__(self, model: HybridModel, phase: Phase = Phase.FLIGHT) -> None:
+    def __init__(self, model: HybridModel, phase: Phase = Phase.FLIGHT, zero_spin: bool = False) -> None:
         self.model = model
         self.phase = phase
-        rhs = model.phases[phase].rhs
+        model_rhs = model.phases[phase].rhs
         t, x, p = ca.SX.sym("t"), ca.SX.sym("x", NX), ca.SX.sym("p", model.p.numel())
-        xdot = rhs(t, x, p)
+        xdot = model_rhs(t, x, p)
+        #: Whether the spin (x[6:9]) acts on the motion in this phase.
+        self.spin_matters: bool = bool(ca.depends_on(xdot[0:6], x[6:9]))
+        #: Whether the spin is held at zero: asked for, and w = 0 is invariant (dw/dt = 0 there).
+        self.zero_spin = False
+        if zero_spin:
+            without_spin = ca.substitute(xdot, x[6:9], ca.SX.zeros(3))
+            if all(without_spin[i].is_zero() for i in range(6, 9)):
+                xdot = ca.substitute(xdot, x[6:9], ca.SX.zeros(3))
+                self.zero_spin = True
+        rhs = ca.Function(f"rhs_{phase.name.lower()}", [t, x, p], [xdot])
         #: Indices of the states that change in this phase.
         self.moving: tuple[int, ...] = tuple(i for i in range(NX) if not xdot[i].is_zero())
         #: Indices of the states that stay constant in this phase.
         self.constant: tuple[int, ...] = tuple(i for i in range(NX) if i not in self.moving)
-        #: Whether the spin (x[6:9]) acts on the motion in this phase.
-        self.spin_matters: bool = bool(ca.depends_on(ca.vertcat(*[xdot[i] for i in range(6)]), x[6:9]))
         self.signature: str = rhs.serialize()
         nm, nc = len(self.moving), len(self.constant)
         xm, xc, h, t0 = ca.SX.sym("xm", nm), ca.SX.sym("xc", nc), ca.SX.sym("h"), ca.SX.sym("t0")

@@ -7,6 +7,9 @@ import json
 
 from ..cli import UsageError
 from ..cli_options import add_physics_options, parse_numbers, scenario_from_args
+from ..optimal import KickBounds, TargetProblem
+from ..optimal_freekick import FREEKICK_BOUNDS, KEEPER_HEIGHT, ROUTES, WALL_DISTANCE, WALL_HEIGHT, WALL_WIDTH, solve_free_kick
+from ..optimal_transcription import MultipleShooting
 
 NAME = "optimize"
 HELP = "optimal kicks: reach a target, beat a wall and keeper, or find the kick force of a pass"
@@ -15,22 +18,24 @@ HELP = "optimal kicks: reach a target, beat a wall and keeper, or find the kick 
 _DECIDED = {"v0": "--v0", "theta": "--theta", "beta": "--beta"}
 
 
-def _common(parser: argparse.ArgumentParser) -> None:
+def _common(parser: argparse.ArgumentParser, starts: str) -> None:
     add_physics_options(parser)
     solve = parser.add_argument_group("optimisation")
     solve.add_argument("--intervals", type=int, default=10, help="RK4 shooting intervals per flight leg (default 10)")
     solve.add_argument("--substeps", type=int, default=1, help="RK4 steps per shooting interval (default 1)")
-    solve.add_argument("--starts", default="15,35,55", help="starting elevations of the multi-start (degrees)")
+    solve.add_argument("--starts", default=starts, help=f"starting elevations of the multi-start (degrees, default {starts})")
     solve.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
     solve.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def _kick_bounds_options(parser: argparse.ArgumentParser, max_spin: float, theta: str) -> None:
+def _kick_bounds_options(parser: argparse.ArgumentParser, defaults: KickBounds) -> None:
+    theta = ",".join(f"{v:g}" for v in defaults.theta_deg)
+    beta = ",".join(f"{v:g}" for v in defaults.beta_deg)
     group = parser.add_argument_group("kick bounds")
-    group.add_argument("--max-speed", type=float, default=None, help="largest launch speed (m/s)")
-    group.add_argument("--max-spin", type=float, default=max_spin, help=f"largest spin per axis (rad/s, default {max_spin:g})")
+    group.add_argument("--max-speed", type=float, default=defaults.max_speed, help=f"largest launch speed (m/s, default {defaults.max_speed:g})")
+    group.add_argument("--max-spin", type=float, default=defaults.max_spin, help=f"largest spin per axis (rad/s, default {defaults.max_spin:g})")
     group.add_argument("--theta-range", default=theta, help=f"elevation range LOW,HIGH (degrees, default {theta})")
-    group.add_argument("--beta-range", default="-90,90", help="orientation range LOW,HIGH (degrees, default -90,90)")
+    group.add_argument("--beta-range", default=beta, help=f"orientation range LOW,HIGH (degrees, default {beta})")
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -41,9 +46,24 @@ def register(parser: argparse.ArgumentParser) -> None:
         "--over", action="append", default=[], metavar="X,H", help="pass the plane x = X with the centre >= H (m); repeatable"
     )
     target.add_argument("--objective", default="speed", choices=("speed", "impulse", "time"), help="what to minimise")
-    _kick_bounds_options(target, 0.0, "-10,80")
-    _common(target)
+    _kick_bounds_options(target, KickBounds())
+    _common(target, "15,35,55")
     target.set_defaults(solve_problem=_target)
+
+    free = sub.add_parser("freekick", help="beat the wall and the keeper: the ball inside the goal frame")
+    free.add_argument("--distance", type=float, default=20.0, help="distance from the ball to the goal's centre (m, default 20)")
+    free.add_argument("--angle", type=float, default=0.0, help="direction of the goal's centre, in the beta sense (degrees)")
+    free.add_argument("--wall-distance", type=float, default=WALL_DISTANCE, help=f"wall distance from the ball (m, default {WALL_DISTANCE})")
+    free.add_argument("--wall-height", type=float, default=WALL_HEIGHT, help=f"wall height above the ground (m, default {WALL_HEIGHT})")
+    free.add_argument("--wall-width", type=float, default=WALL_WIDTH, help=f"wall width (m, default {WALL_WIDTH})")
+    free.add_argument("--wall-offset", type=float, default=0.0, help="wall centre to the kicker's right of the line to the goal (m)")
+    free.add_argument("--keeper", metavar="Z[,H]", help="keeper's reach centre: offset from the goal's centre along z, height (m)")
+    free.add_argument("--objective", choices=("keeper", "time"), help="farthest from the keeper (default with --keeper) or fastest")
+    free.add_argument("--routes", default=",".join(ROUTES), help="ways past the wall to try: over,left,right")
+    free.add_argument("--plot", metavar="FILE.png", help="write a figure of the wall, the goal and the kick")
+    _kick_bounds_options(free, FREEKICK_BOUNDS)
+    _common(free, "12,22")
+    free.set_defaults(solve_problem=_freekick)
 
 
 def _refuse_decided(args: argparse.Namespace) -> None:
@@ -52,30 +72,54 @@ def _refuse_decided(args: argparse.Namespace) -> None:
             raise UsageError(f"{option} is decided by the optimiser; leave it out")
 
 
-def _bounds(args: argparse.Namespace):
-    from ..optimal import DEFAULT_MAX_SPEED, KickBounds
-
+def _bounds(args: argparse.Namespace) -> KickBounds:
     return KickBounds(
-        max_speed=DEFAULT_MAX_SPEED if args.max_speed is None else args.max_speed,
+        max_speed=args.max_speed,
         theta_deg=tuple(parse_numbers(args.theta_range, 2, "--theta-range")),
         beta_deg=tuple(parse_numbers(args.beta_range, 2, "--beta-range")),
         max_spin=args.max_spin,
     )
 
 
-def _method(args: argparse.Namespace):
-    from ..optimal_transcription import MultipleShooting
-
+def _method(args: argparse.Namespace) -> MultipleShooting:
     return MultipleShooting(N=args.intervals, substeps=args.substeps)
 
 
-def _target(args: argparse.Namespace, scenario):
-    from ..optimal import TargetProblem
+def _starts(args: argparse.Namespace) -> list[float]:
+    return parse_numbers(args.starts, tuple(range(1, 33)), "--starts")
 
+
+def _target(args: argparse.Namespace, scenario):
     obstacles = [parse_numbers(text, 2, "--over") for text in args.over]
     problem = TargetProblem(scenario, parse_numbers(args.to, 3, "--to"), obstacles, args.objective, _bounds(args))
-    starts = parse_numbers(args.starts, tuple(range(1, 33)), "--starts")
-    return problem, problem.solve(method=_method(args), starts=starts, verbose=args.verbose)
+    return problem, problem.solve(method=_method(args), starts=_starts(args), verbose=args.verbose)
+
+
+def _freekick(args: argparse.Namespace, scenario):
+    keeper = None
+    if args.keeper is not None:
+        values = parse_numbers(args.keeper, (1, 2), "--keeper")
+        keeper = (values[0], values[1] if len(values) == 2 else KEEPER_HEIGHT)
+    routes = [route.strip() for route in args.routes.split(",") if route.strip()]
+    unknown = [route for route in routes if route not in ROUTES]
+    if unknown or not routes:
+        raise UsageError(f"--routes takes some of {','.join(ROUTES)}, got {args.routes!r}")
+    return solve_free_kick(
+        scenario,
+        routes=routes,
+        method=_method(args),
+        starts=_starts(args),
+        verbose=args.verbose,
+        distance=args.distance,
+        angle_deg=args.angle,
+        wall_distance=args.wall_distance,
+        wall_height=args.wall_height,
+        wall_width=args.wall_width,
+        wall_offset=args.wall_offset,
+        keeper=keeper,
+        objective=args.objective,
+        bounds=_bounds(args),
+    )
 
 
 def _human(result: dict) -> str:

@@ -1,0 +1,88 @@
+"""Figures of optimal kicks (matplotlib, Agg backend)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .optimal import KickSolution
+    from .optimal_freekick import FreeKickProblem
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def freekick_figure(problem: "FreeKickProblem", solution: "KickSolution", path: str) -> None:
+    """Top view and the view from behind the ball of a free kick: wall, goal, keeper and the flight.
+
+    Parameters
+    ----------
+    problem : FreeKickProblem
+    solution : KickSolution
+        Its exact re-simulation (``solution.trajectory``) is drawn, cut at the goal line.
+    path : str
+        PNG file to write.
+    """
+    from .optimal_freekick import GOAL_HEIGHT, GOAL_WIDTH
+
+    plt = _pyplot()
+    r = problem.radius
+    traj = solution.trajectory
+    position = traj.position if traj is not None else np.concatenate(solution.nodes, axis=1)[0:3].T
+    keep = position[:, 0] <= problem.goal_line_x + 0.5
+    position = position[keep]
+    fig, (top, front) = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1.4, 1]})
+    # Top view: x along the pitch (up the page), z across.
+    left_end, right_end = problem.wall_ends()
+    xg, zg = problem.goal_line_x, problem.goal_centre_z
+    top.plot(position[:, 2], position[:, 0], color="tab:blue", label="ball centre (exact re-simulation)")
+    top.plot([left_end[2], right_end[2]], [left_end[0], right_end[0]], color="tab:red", lw=6, label="wall")
+    top.plot([zg - GOAL_WIDTH / 2, zg + GOAL_WIDTH / 2], [xg, xg], color="k", lw=4, label="goal mouth")
+    top.axhline(xg, color="0.6", lw=0.8)
+    if problem.keeper is not None:
+        top.plot([zg + problem.keeper[0]], [xg], "s", color="tab:green", ms=10, label="keeper")
+    top.plot([0], [0], "o", color="k", label="ball at the kick")
+    top.set_xlabel("z across the pitch (m)")
+    top.set_ylabel("x along the pitch (m)")
+    top.set_aspect("equal", adjustable="datalim")
+    top.set_title("top view")
+    top.legend(loc="lower left", fontsize=8)
+    # View from behind the ball: lateral (to the kicker's right) and height above the ground.
+    right = problem.to_the_right
+    lateral = position @ right
+    height = position[:, 1] + r
+    distance = position @ problem.towards_goal
+    front.plot(lateral, height, color="tab:blue", alpha=0.5, label="flight")
+    wall_d, wall_h, width, offset = problem.wall
+    front.add_patch(plt.Rectangle((offset - width / 2, 0), width, wall_h, color="tab:red", alpha=0.4, label="wall"))
+    post_left = np.array([xg, 0.0, zg - GOAL_WIDTH / 2]) @ right
+    post_right = np.array([xg, 0.0, zg + GOAL_WIDTH / 2]) @ right
+    front.plot([post_left, post_left, post_right, post_right], [0, GOAL_HEIGHT, GOAL_HEIGHT, 0], color="k", lw=3, label="goal frame")
+    at_goal = np.argmin(np.abs(position[:, 0] - xg))
+    at_wall = np.argmin(np.abs(distance - wall_d))
+    for index, label, colour in ((at_wall, "at the wall", "tab:red"), (at_goal, "at the goal line", "tab:blue")):
+        front.add_patch(plt.Circle((lateral[index], height[index]), r, fill=False, color=colour, lw=2, label=f"ball {label}"))
+    if problem.keeper is not None:
+        kz = np.array([xg, 0.0, zg + problem.keeper[0]]) @ right
+        front.plot([kz], [problem.keeper[1]], "s", color="tab:green", ms=10, label="keeper")
+    front.set_xlabel("to the kicker's right (m)")
+    front.set_ylabel("height above the ground (m)")
+    front.set_aspect("equal", adjustable="datalim")
+    front.set_title("seen from behind the ball")
+    front.legend(loc="upper left", fontsize=8)
+    kick = solution.kick_dict()
+    fig.suptitle(
+        f"free kick: v0 = {kick['v0']:.2f} m/s, theta = {kick['theta']:.2f} deg, beta = {kick['beta']:.2f} deg, "
+        f"flight {solution.flight_time:.3f} s ({problem.route} the wall)"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

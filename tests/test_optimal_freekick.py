@@ -1,0 +1,74 @@
+"""Free kick: the optimum re-simulates over the wall and inside the frame; bad set-ups are refused."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from soccer_casadi.optimal import KickBounds
+from soccer_casadi.optimal_freekick import GOAL_HEIGHT, GOAL_WIDTH, FreeKickProblem, solve_free_kick
+from soccer_casadi.params import Ground, ParameterError, Scenario
+
+SCENARIO = Scenario(ground=Ground(name="none"))
+NO_SPIN = KickBounds(max_speed=35.0, theta_deg=(0.0, 45.0), max_spin=0.0)
+
+
+def test_fastest_free_kick_over_the_wall_lands_inside_the_frame():
+    problem = FreeKickProblem(SCENARIO, distance=22.0, angle_deg=10.0, wall_height=2.0, bounds=NO_SPIN)
+    solution = problem.solve()
+    assert solution.feasible, solution.verified
+    r = SCENARIO.ball.radius
+    goal = solution.verified["in_goal"]
+    assert abs(goal["off_centre_m"]) <= GOAL_WIDTH / 2 - r + 1e-3
+    assert 0.0 <= goal["height_m"] <= GOAL_HEIGHT - 2 * r + 1e-3
+    # The shortest flight is the dipping shot: it skims the wall and passes just under the bar (both active),
+    # slower than the speed bound because a faster ball could not drop from 2 m to under the bar in time.
+    assert solution.verified["wall"]["height_m"] == pytest.approx(2.0, abs=1e-4)
+    assert goal["height_m"] == pytest.approx(GOAL_HEIGHT - 2 * r, abs=1e-4)
+    assert solution.v0 < 35.0 - 1.0
+    assert all(start["status"] == "Solve_Succeeded" for start in solution.starts)
+
+
+def test_keeper_objective_picks_the_far_top_corner():
+    problem = FreeKickProblem(SCENARIO, keeper=(-2.0, 1.0), bounds=NO_SPIN)
+    solution = problem.solve()
+    r = SCENARIO.ball.radius
+    goal = solution.verified["in_goal"]
+    assert solution.feasible
+    # Farthest from a keeper standing left of centre: the right post, under the bar, each within a ball radius.
+    assert goal["off_centre_m"] == pytest.approx(GOAL_WIDTH / 2 - r, abs=1e-3)
+    assert goal["height_m"] == pytest.approx(GOAL_HEIGHT - 2 * r, abs=1e-3)
+    expected = math.hypot(GOAL_WIDTH / 2 - r + 2.0, GOAL_HEIGHT - r - 1.0)
+    assert solution.objective_value == pytest.approx(expected, abs=1e-3)
+
+
+def test_routes_are_compared_and_a_wall_covering_the_goal_blocks_the_sides():
+    # A 12 m wide, 1 m high wall at 9.15 m: in a straight flight (no spin) only "over" reaches the goal.
+    problem, solution = solve_free_kick(SCENARIO, wall_width=12.0, wall_height=1.0, bounds=NO_SPIN)
+    assert problem.route == "over"
+    assert solution.feasible
+    assert any(note.startswith("route left: infeasible") for note in solution.notes)
+    assert any(note.startswith("route right: infeasible") for note in solution.notes)
+
+
+def test_too_high_wall_close_to_the_goal_is_infeasible():
+    problem = FreeKickProblem(SCENARIO, distance=12.0, wall_distance=11.0, wall_height=6.0, bounds=NO_SPIN)
+    solution = problem.solve()
+    assert not solution.feasible
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"distance": 8.0}, "behind the goal"),
+        ({"keeper": (5.0, 1.0)}, "outside the goal"),
+        ({"objective": "keeper"}, "needs a keeper"),
+        ({"route": "under"}, "route must be one of"),
+        ({"angle_deg": 85.0}, "angle must lie"),
+        ({"wall_height": -1.0}, "wall height"),
+    ],
+)
+def test_bad_free_kicks_raise_one_line_errors(kwargs, message):
+    with pytest.raises(ParameterError, match=message):
+        FreeKickProblem(SCENARIO, **kwargs)
