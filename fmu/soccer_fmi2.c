@@ -81,10 +81,11 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nC
     for (size_t i = 0; i < nCategories; i++) {
         if (categories[i] && strcmp(categories[i], "logEvents") == 0) {
             inst->log_events = loggingOn;
-        } else if (categories[i] && strcmp(categories[i], "logStatusError") == 0) {
+        } else if (categories[i] && (strcmp(categories[i], "logStatusError") == 0 ||
+                                     strcmp(categories[i], "logStatusWarning") == 0)) {
             inst->log_errors = loggingOn;
         } else {
-            sc_log(inst, SC_ERROR, "logStatusError", "unknown log category %s (known: logEvents, logStatusError)",
+            sc_log(inst, SC_ERROR, "logStatusError", "unknown log category %s (known: logEvents, logStatusWarning, logStatusError)",
                    categories[i] ? categories[i] : "(null)");
             return fmi2Error;
         }
@@ -188,7 +189,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     for (size_t i = 0; i < nvr; i++) {
         int v;
         if (!inst->s.initialized && sc_initialize(inst, 0) != SC_OK) return to_fmi2(fi, SC_ERROR);
-        if (sc_get_phase(inst, vr[i], &v) != SC_OK) return to_fmi2(fi, SC_ERROR);
+        if (sc_get_integer(inst, vr[i], &v) != SC_OK) return to_fmi2(fi, SC_ERROR);
         value[i] = v;
     }
     return fmi2OK;
@@ -223,7 +224,8 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     CHECK("fmi2SetInteger", M_INSTANTIATED | M_INIT | M_EVENT | M_CONT | M_STEP);
     if (null_array(fi, "fmi2SetInteger", vr, value, nvr)) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    sc_log(inst, SC_ERROR, "logStatusError", "value reference %u cannot be set: the phase is calculated by the model",
+    sc_log(inst, SC_ERROR, "logStatusError",
+           "value reference %u cannot be set: the integer variables (phase, event_count) are calculated by the model",
            vr[0]);
     return to_fmi2(fi, SC_ERROR);
 }

@@ -11,7 +11,7 @@ void sc_log(SoccerInstance *inst, ScStatus status, const char *category, const c
     char message[1024];
     va_list args;
     if (!inst->logger) return;
-    if (status >= SC_DISCARD ? !inst->log_errors : !inst->log_events) return;
+    if (status >= SC_WARNING ? !inst->log_errors : !inst->log_events) return;
     va_start(args, format);
     vsnprintf(message, sizeof message, format, args);
     va_end(args);
@@ -25,14 +25,14 @@ void sc_defaults(SoccerInstance *inst) {
     s->size = (unsigned)sizeof *s;
     memcpy(s->q, SM_Q_START, sizeof s->q);
     memcpy(s->u, SM_U_START, sizeof s->u);
-    memcpy(s->x_start, SM_X_START, sizeof s->x_start);
-    memcpy(s->x, SM_X_START, sizeof s->x);
+    memcpy(s->position_start, SM_POSITION_START, sizeof s->position_start);
+    memcpy(s->x, SM_POSITION_START, sizeof s->position_start);
     memcpy(s->p, SM_P_NOMINAL, sizeof s->p);
     s->phase = SM_FLIGHT;
 }
 
 int sc_is_real_vr(unsigned vr) {
-    return vr < SM_VR_END && vr != SM_VR_PHASE;
+    return vr < SM_VR_END && vr != SM_VR_PHASE && vr != SM_VR_EVENT_COUNT;
 }
 
 static const char *state_name(int i) {
@@ -45,19 +45,22 @@ static void apply_inputs(SoccerSnapshot *s) {
     for (int i = 0; i < 3; i++) s->p[SM_WIND_TO_P[i]] = s->u[i];
 }
 
-ScStatus sc_get_phase(SoccerInstance *inst, unsigned vr, int *value) {
-    if (vr != SM_VR_PHASE) {
-        sc_log(inst, SC_ERROR, "logStatusError", "unknown integer value reference %u (the only one is %d, phase)", vr,
-               SM_VR_PHASE);
+ScStatus sc_get_integer(SoccerInstance *inst, unsigned vr, int *value) {
+    if (vr == SM_VR_PHASE) {
+        *value = inst->s.phase;
+    } else if (vr == SM_VR_EVENT_COUNT) {
+        *value = (int)inst->s.n_events;
+    } else {
+        sc_log(inst, SC_ERROR, "logStatusError", "unknown integer value reference %u (phase is %d, event_count %d)", vr,
+               SM_VR_PHASE, SM_VR_EVENT_COUNT);
         return SC_ERROR;
     }
-    *value = inst->s.phase;
     return SC_OK;
 }
 
 ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value) {
     SoccerSnapshot *s = &inst->s;
-    int calculated = (vr >= SM_VR_STATES && vr < SM_VR_INPUTS) || (vr >= SM_VR_INDICATORS && vr < SM_VR_END);
+    int calculated = (vr >= SM_VR_STATES && vr < SM_VR_PHASE) || (vr >= SM_VR_INDICATORS && vr < SM_VR_END);
     if (calculated && !s->initialized && sc_initialize(inst, 0) != SC_OK) return SC_ERROR;
     if (vr == 0) {
         *value = s->t;
@@ -77,6 +80,8 @@ ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value) {
             goto failed;
         }
         *value = f[vr - SM_VR_FORCES];
+    } else if (vr == SM_VR_LAST_EVENT_TIME) {
+        *value = s->last_event_time;
     } else if (vr >= SM_VR_INPUTS && vr < SM_VR_INPUTS + 3) {
         *value = s->u[vr - SM_VR_INPUTS];
     } else if (vr >= SM_VR_PARAMETERS && vr < SM_VR_PARAMETERS + SM_NQ) {
@@ -135,14 +140,14 @@ ScStatus sc_set_real(SoccerInstance *inst, unsigned vr, double value) {
         s->q[i] = value;
         return SC_OK;
     }
-    if (vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX && SM_X_EXACT[vr - SM_VR_STATES] && !s->initialized) {
-        s->x_start[vr - SM_VR_STATES] = value;
+    if (vr >= SM_VR_STATES && vr < SM_VR_STATES + 3 && !s->initialized) {
+        s->position_start[vr - SM_VR_STATES] = value;
         return SC_OK;
     }
     sc_log(inst, SC_ERROR, "logStatusError", "value reference %u cannot be set now: it is %s", vr,
            vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX
-               ? (SM_X_EXACT[vr - SM_VR_STATES] ? "a state, settable only before initialisation ends"
-                                                : "a velocity state computed from v0, theta0 and beta0")
+               ? (vr < SM_VR_STATES + 3 ? "a position state, settable only before initialisation ends"
+                                        : "a velocity or spin state computed from the kick parameters")
                : "calculated by the model");
     return SC_ERROR;
 }
@@ -164,13 +169,14 @@ ScStatus sc_initialize(SoccerInstance *inst, int lock) {
         if (SM_Q_TO_P[i] >= 0) p[SM_Q_TO_P[i]] = s->q[i];
     }
     for (int i = 0; i < 3; i++) p[SM_WIND_TO_P[i]] = s->u[i];
-    if (sm_start(s->q[0], s->q[1], s->q[2], s->x_start, p, s->x, s->p, &s->phase)) {
+    if (sm_start(s->q, s->position_start, p, s->x, s->p, &s->phase)) {
         sc_log(inst, SC_ERROR, "logStatusError", "the initial state could not be computed from these parameters");
         return SC_ERROR;
     }
     s->stopped = 0;
     s->fresh = 1;
     s->n_events = 0;
+    s->last_event_time = s->t;
     s->h_solver = 0;
     if (!lock) return SC_OK;
     s->initialized = 1;
@@ -228,6 +234,7 @@ ScStatus sc_fire(SoccerInstance *inst, int j) {
         return SC_ERROR;
     }
     s->n_events++;
+    s->last_event_time = s->t;
     if (next == SM_STOP) {
         s->stopped = 1;
         sc_log(inst, SC_OK, "logEvents", "t = %.12g s: guard %d of phase %d fired: the simulation ends", s->t, j,
@@ -259,8 +266,10 @@ ScStatus sc_event_update(SoccerInstance *inst, int *again, int *terminate, int *
     }
     j = firing_guard(s, g, r);
     if (j < 0) {
+        /* a guard that just fired stays disarmed at the event instant itself, even if the
+           located state lies a rounding error on its positive side */
         for (int k = 0; k < SM_NZ; k++) {
-            s->disarmed[k] = s->disarmed[k] && g[k] <= 0;
+            if (!s->fresh) s->disarmed[k] = s->disarmed[k] && g[k] <= 0;
             s->was_positive[k] = g[k] > 0;
         }
         s->fresh = 0;

@@ -27,7 +27,7 @@ typedef struct {
     int initialized;      /* parameters locked, p and x valid */
     double q[SM_NQ];      /* FMU parameters (SI, angles in deg) */
     double u[3];          /* wind inputs (m/s) */
-    double x_start[SM_NX];
+    double position_start[3]; /* exact start values of x, y, z (m) */
     double t;             /* time (s) */
     double x[SM_NX];      /* continuous state */
     double p[SM_NP];      /* model parameter vector */
@@ -41,6 +41,7 @@ typedef struct {
     int stop_time_defined;
     double last_successful_time;
     long n_events;
+    double last_event_time;
 } SoccerSnapshot;
 
 #define SC_SNAPSHOT_MAGIC 0x50CCE12Bu
@@ -62,7 +63,8 @@ void sc_log(SoccerInstance *inst, ScStatus status, const char *category, const c
 /* Values by value reference. */
 ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value);
 ScStatus sc_set_real(SoccerInstance *inst, unsigned vr, double value);
-ScStatus sc_get_phase(SoccerInstance *inst, unsigned vr, int *value);
+/* Integer variables: the phase and the event count. */
+ScStatus sc_get_integer(SoccerInstance *inst, unsigned vr, int *value);
 int sc_is_real_vr(unsigned vr);
 
 /* Initialisation: compute p, x0 and the initial phase from the parameters;

@@ -58,12 +58,12 @@ int sm_reset(int phase, int j, double t, const double *x, const double *p, doubl
     return 0;
 }
 
-int sm_start(double v0, double theta0_deg, double beta0_deg, const double *x_start, const double *p,
-             double *x0, double *p_effective, int *phase0) {
+int sm_start(const double *kick, const double *position, const double *p, double *x0, double *p_effective,
+             int *phase0) {
     double phase = NAN;
-    const double *arg[5] = {&v0, &theta0_deg, &beta0_deg, x_start, p};
+    const double *arg[3] = {kick, position, p};
     double *res[3] = {x0, p_effective, &phase};
-    if (call(sc_start, arg, 5, res, 3)) return 1;
+    if (call(sc_start, arg, 3, res, 3)) return 1;
     if (!all_finite(x0, SM_NX) || !all_finite(p_effective, SM_NP) || !isfinite(phase)) return 1;
     *phase0 = (int)lround(phase);
     return 0;

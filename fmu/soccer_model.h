@@ -26,8 +26,9 @@ int sm_rates(int phase, double t, const double *x, const double *p, double *r);
 int sm_reset(int phase, int j, double t, const double *x, const double *p, double *x_plus, int *next_phase);
 /* SM_NF force components (N), three per model component. */
 int sm_forces(int phase, double t, const double *x, const double *p, double *f);
-/* Initial state, effective parameters and phase from v0 (m/s), theta0, beta0 (deg). */
-int sm_start(double v0, double theta0_deg, double beta0_deg, const double *x_start, const double *p,
-             double *x0, double *p_effective, int *phase0);
+/* Initial state, effective parameters and phase from the SM_N_KICK kick parameters
+ * (v0 in m/s, theta0 and beta0 in deg, spin0 in rad/s) and the start position (m). */
+int sm_start(const double *kick, const double *position, const double *p, double *x0, double *p_effective,
+             int *phase0);
 
 #endif

@@ -13,8 +13,8 @@ sc_guards      phase, t, x, p                   guard values (NZ; unused ones 1)
 sc_rates       phase, t, x, p                   guard rates dg/dt (NZ; unused 0)
 sc_reset       phase, j, t, x, p                x_plus (9), next phase code
 sc_forces      phase, t, x, p                   force of each component (3 each)
-sc_start       v0, theta0_deg, beta0_deg,       initial state (9), effective p,
-               x_start (9), p                   initial phase code
+sc_start       kick (v0, theta0_deg, beta0_deg, initial state (9), effective p,
+               spin0 (3)), position (3), p      initial phase code
 =============  ===============================  ===================================
 
 A phase the model does not have (no ground: contact, roll, rest) or a guard
@@ -31,7 +31,8 @@ from pathlib import Path
 import casadi as ca
 
 from .components import Phase
-from .fmu_variables import KICK_FORCE_PARAMETERS, PARAMETER_SIGN, FmuInterface
+from .fmu_variables import KICK_FORCE_PARAMETERS, N_KICK_PARAMETERS, PARAMETER_SIGN, FmuInterface
+from .ground import slip_velocity
 from .hybrid import NX, HybridModel
 from .kick import velocity_components
 
@@ -99,44 +100,51 @@ def _reset_switch(model: HybridModel, reset) -> ca.Function:
 
 
 def start_function(model: HybridModel) -> ca.Function:
-    """``sc_start(v0, theta0_deg, beta0_deg, x_start, p) -> (x0, p_effective, phase0)``.
+    """``sc_start(kick, position, p) -> (x0, p_effective, phase0)``, as :meth:`HybridModel.initial_state`.
 
-    Without a kick phase the ball starts with the launch velocity v2 of
-    Eqs. 2.2-2.4; with one it starts with v1 and the foot's average force
-    P = m (v2 - v1) / dt (Eq. 2.1a) goes into ``p``. The initial phase follows
-    :meth:`HybridModel.initial_phase`.
+    ``kick`` is (v0, theta0_deg, beta0_deg, spin0_x, spin0_y, spin0_z). Without
+    a kick phase the ball starts with the launch velocity v2 of Eqs. 2.2-2.4
+    and the spin spin0 + r x (m v2 - m v1) / I; with one it starts with v1 and
+    spin0, and the foot's average force P = m (v2 - v1) / dt (Eq. 2.1a) goes
+    into ``p``. The initial phase follows :meth:`HybridModel.initial_phase`.
     """
-    v0, theta, beta = ca.SX.sym("v0"), ca.SX.sym("theta0_deg"), ca.SX.sym("beta0_deg")
-    x_start = ca.SX.sym("x_start", NX)
+    kick_in = ca.SX.sym("kick", 6)
+    position = ca.SX.sym("position", 3)
     p = model.p
-    v2 = velocity_components(v0, theta * math.pi / 180, beta * math.pi / 180)
+    v2 = velocity_components(kick_in[0], kick_in[1] * math.pi / 180, kick_in[2] * math.pi / 180)
+    spin0 = kick_in[3:6]
     kick = model.scenario.kick
+    v1 = ca.DM(list(kick.v1))
+    impulse = model.param("mass") * (v2 - v1)
     p_eff = p
     if kick.duration > 0:
-        v1 = ca.DM(list(kick.v1))
-        force = model.param("mass") * (v2 - v1) / model.param("kick_duration")
         entries = [p[i] for i in range(p.numel())]
         for axis, name in enumerate(KICK_FORCE_PARAMETERS):
-            entries[model.layout.index(name)] = force[axis]
+            entries[model.layout.index(name)] = impulse[axis] / model.param("kick_duration")
         p_eff = ca.vertcat(*entries)
-        velocity = v1
+        x0 = ca.vertcat(position, v1, spin0)
         phase0 = ca.SX(float(Phase.KICK))
     else:
-        velocity = v2
-        phase0 = _initial_phase_expression(model, x_start[1], velocity[1])
-    x0 = ca.vertcat(x_start[0:3], velocity, x_start[6:9])
-    return ca.Function("sc_start", [v0, theta, beta, x_start, p], [x0, p_eff, phase0],
-                       ["v0", "theta0_deg", "beta0_deg", "x_start", "p"], ["x0", "p_effective", "phase"])
+        inertia = model.param("inertia_factor") * model.param("mass") * (0.5 * model.param("diameter")) ** 2
+        lever = ca.vertcat(*(model.param(f"lever_arm_{axis}") for axis in "xyz"))
+        x0 = ca.vertcat(position, v2, spin0 + ca.cross(lever, impulse) / inertia)
+        phase0 = _initial_phase_expression(model, x0)
+    return ca.Function("sc_start", [kick_in, position, p], [x0, p_eff, phase0],
+                       ["kick", "position", "p"], ["x0", "p_effective", "phase"])
 
 
-def _initial_phase_expression(model: HybridModel, y: ca.SX, vy: ca.SX) -> ca.SX:
-    """:meth:`HybridModel.initial_phase` without a kick phase, as an expression."""
+def _initial_phase_expression(model: HybridModel, x0: ca.SX) -> ca.SX:
+    """:meth:`HybridModel.initial_phase` without a kick phase, as an expression of the state."""
     flight = float(Phase.FLIGHT)
     if not model.has_ground:
         return ca.SX(flight)
-    settle = model.param("settle_speed")
+    y, vy = x0[1], x0[4]
+    slip = slip_velocity(x0[3:6], x0[6:9], model.param("diameter"))
+    slipping = slip[0] ** 2 + slip[2] ** 2 >= model.param("grip_speed") ** 2
+    resting = ca.if_else(slipping, float(Phase.CONTACT), float(Phase.ROLL))
     grounded = ca.if_else(
-        ca.logic_or(y < 0, vy < -settle), float(Phase.CONTACT), ca.if_else(vy <= 0, float(Phase.ROLL), flight)
+        ca.logic_or(y < 0, vy < -model.param("settle_speed")), float(Phase.CONTACT),
+        ca.if_else(vy <= 0, resting, flight),
     )
     return ca.if_else(y <= 0, grounded, flight)
 
@@ -185,6 +193,8 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
     if model.scenario.kick.duration > 0:
         signs[[v.name for v in params].index("kick_duration")] = 2
     states = interface.of_kind("state")
+    if [v.initial for v in states] != ["exact"] * 3 + ["calculated"] * 6:
+        raise ValueError("the wrapper expects exact position states and calculated velocity and spin states")
     lines = [
         "/* Generated by soccer_casadi.fmu_model_code for one scenario: do not edit. */",
         "#ifndef SOCCER_MODEL_CONFIG_H",
@@ -195,6 +205,7 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
         f"#define SM_NF {3 * len(model.force_names)}",
         f"#define SM_NZ {nz}",
         f"#define SM_NQ {len(params)}",
+        f"#define SM_N_KICK {N_KICK_PARAMETERS}",
         f"#define SM_N_PHASES {_N_PHASES}",
         f"#define SM_HAS_KICK_PHASE {int(model.scenario.kick.duration > 0)}",
         *(f"#define SM_SZ_{k} {v}" for k, v in sizes.items()),
@@ -202,12 +213,13 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
         f"#define SM_VR_DERIVATIVES {interface.first_vr('derivative')}",
         f"#define SM_VR_FORCES {interface.first_vr('force')}",
         f"#define SM_VR_PHASE {interface.first_vr('phase')}",
+        f"#define SM_VR_EVENT_COUNT {interface.by_name('event_count').vr}",
+        f"#define SM_VR_LAST_EVENT_TIME {interface.by_name('last_event_time').vr}",
         f"#define SM_VR_INPUTS {interface.first_vr('input')}",
         f"#define SM_VR_PARAMETERS {interface.first_vr('parameter')}",
         f"#define SM_VR_INDICATORS {interface.first_vr('parameter') + len(params)}",
         f"#define SM_VR_END {interface.variables[-1].vr + 1}",
-        _c_array("double", "SM_X_START", [0.0 if v.start is None else v.start for v in states], _c_double),
-        _c_array("int", "SM_X_EXACT", [int(v.initial == "exact") for v in states]),
+        _c_array("double", "SM_POSITION_START", [v.start for v in states[:3]], _c_double),
         _c_array("double", "SM_Q_START", [v.start for v in params], _c_double),
         _c_array("int", "SM_Q_TO_P", list(interface.parameter_to_model)),
         _c_array("int", "SM_Q_SIGN", signs),

@@ -15,14 +15,17 @@ states                     x, y, z, vx, vy, vz, wx, wy, wz
 derivatives                der(x) ... der(wz)
 forces                     ``<component>_force_{x,y,z}`` (N), outputs
 phase                      phase code (Integer output, discrete state)
+events                     event_count (Integer), last_event_time (s)
 inputs                     wind_x, wind_y, wind_z (m/s)
-parameters                 v0, theta0, beta0, then the model's parameters
+parameters                 v0, theta0, beta0, spin0_{x,y,z}, then the model's
 event indicators           ``event_indicator_<i>`` (FMI 3 only)
 =========================  ==============================================
 
-The velocity states are ``initial="calculated"``: the FMU computes them from
-the parameters v0, theta0 and beta0 (Eqs. 2.2-2.4), so they cannot also carry
-an exact start value. Position and spin states are ``initial="exact"``.
+The velocity and spin states are ``initial="calculated"``: the FMU computes
+them from the kick parameters v0, theta0, beta0 (Eqs. 2.2-2.4) and spin0 plus
+the foot's angular impulse (lever arm), as
+:meth:`~soccer_casadi.hybrid.HybridModel.initial_state` does, so they cannot
+also carry an exact start value. The position states are ``initial="exact"``.
 """
 
 from __future__ import annotations
@@ -70,7 +73,16 @@ PARAMETER_SIGN = {
     "rolling_resistance": "nonnegative",
     "friction": "nonnegative",
     "v0": "nonnegative",
+    "spin_decay": "nonnegative",
+    "grip_speed": "positive",
+    "lift_coefficient": "positive",
+    "lift_exponent": "positive",
+    "wind_reference_height": "positive",
+    "wind_roughness": "positive",
+    "viscosity": "positive",
 }
+#: Number of FMU parameters that feed the initial state (v0, theta0, beta0, spin0_x, spin0_y, spin0_z).
+N_KICK_PARAMETERS = 6
 
 
 @dataclass(frozen=True)
@@ -83,8 +95,8 @@ class Variable:
     vr : int
         Value reference.
     kind : str
-        ``time``, ``state``, ``derivative``, ``force``, ``phase``, ``input``,
-        ``parameter`` or ``indicator``.
+        ``time``, ``state``, ``derivative``, ``force``, ``phase``, ``events``,
+        ``input``, ``parameter`` or ``indicator``.
     causality, variability : str
         FMI attributes.
     initial : str or None
@@ -124,7 +136,7 @@ class FmuInterface:
     variables : tuple of Variable
         In value-reference order.
     parameter_to_model : tuple of int
-        For each FMU parameter, its index in the model's ``p`` (-1 for v0, theta0, beta0).
+        For each FMU parameter, its index in the model's ``p`` (-1 for the kick parameters).
     wind_to_model : tuple of int
         Index in ``p`` of wind_x, wind_y, wind_z.
     n_event_indicators : int
@@ -159,18 +171,19 @@ def fmu_interface(model: HybridModel) -> FmuInterface:
     if missing:
         raise ValueError(f"the model has no {', '.join(missing)} parameter(s); the FMU maps its wind inputs onto them")
     kick = model.scenario.kick
-    state_start = list(kick.position) + [None, None, None] + [0.0, 0.0, 0.0]
+    state_start = list(kick.position) + [None] * 6
     variables: list[Variable] = [
         Variable("time", 0, "time", "independent", "continuous", None, None, "s", "simulation time")
     ]
     vr = 1
     for i, name in enumerate(STATE_NAMES):
-        velocity = 3 <= i < 6
+        calculated = i >= 3
+        note = " (computed from v0, theta0, beta0)" if i < 6 else " (computed from spin0 and the kick's lever arm)"
         variables.append(
             Variable(
                 name, vr, "state", "output" if i < 6 else "local", "continuous",
-                "calculated" if velocity else "exact", state_start[i], _STATE_UNITS[i],
-                _STATE_DESCRIPTIONS[i] + (" (computed from v0, theta0, beta0)" if velocity else ""), index=i,
+                "calculated" if calculated else "exact", state_start[i], _STATE_UNITS[i],
+                _STATE_DESCRIPTIONS[i] + (note if calculated else ""), index=i,
             )
         )
         vr += 1
@@ -193,7 +206,15 @@ def fmu_interface(model: HybridModel) -> FmuInterface:
         Variable("phase", vr, "phase", "output", "discrete", "calculated", None, None,
                  f"phase of the hybrid automaton: {codes}", type="integer")
     )
-    vr += 1
+    variables.append(
+        Variable("event_count", vr + 1, "events", "output", "discrete", "calculated", None, None,
+                 "number of events fired so far (touchdown, lift-off, apex, rolling, rest)", type="integer")
+    )
+    variables.append(
+        Variable("last_event_time", vr + 2, "events", "output", "discrete", "calculated", None, "s",
+                 "time of the latest event, located inside the step (0 before the first)", index=1)
+    )
+    vr += 3
     for i, name in enumerate(WIND_PARAMETERS):
         spec = layout.specs[layout.index(name)]
         variables.append(
@@ -204,8 +225,10 @@ def fmu_interface(model: HybridModel) -> FmuInterface:
         ("v0", kick.v0, "m/s", "launch speed |v2| (Eq. 2.2)"),
         ("theta0", kick.theta_deg, "deg", "projectile (elevation) angle (Eq. 2.3)"),
         ("beta0", kick.beta_deg, "deg", "orientation angle, positive towards -z (Eq. 2.4)"),
+        *((f"spin0_{axis}", kick.spin[a], "rad/s", f"spin given at the kick besides the foot's angular impulse, {axis}")
+          for a, axis in enumerate("xyz")),
     ]
-    parameter_to_model: list[int] = [-1, -1, -1]
+    parameter_to_model: list[int] = [-1] * N_KICK_PARAMETERS
     skipped = set(WIND_PARAMETERS) | set(KICK_FORCE_PARAMETERS)
     if kick.duration == 0:
         skipped.add("kick_duration")  # no kick phase in this model's structure
