@@ -1,0 +1,183 @@
+"""C source of the batch kernel, generated from the symbolic hybrid model.
+
+For every phase of a :class:`~soccer_casadi.hybrid.HybridModel` three kinds of
+CasADi Functions are built from the phase's own ``rhs``, guards and resets and
+turned into C by :class:`casadi.CodeGenerator`:
+
+``sc_adv_<k>(t, x, p, h) -> (x_next, g, r)``
+    One explicit Runge-Kutta step (order 6 by default) of length ``h`` from ``(t, x)`` and the
+    values ``g`` and rates ``r`` of every guard of the phase at the end.
+``sc_grd_<k>(t, x, p) -> (g, r)``
+    Guard values and rates at a state.
+``sc_rst_<k>_<j>(t, x, p) -> (x_plus, next_phase)``
+    The reset map of guard ``j``.
+
+The hand-written event loop of :mod:`soccer_casadi.batch_driver` is appended
+to the same translation unit, with small dispatch tables generated here, so
+gcc inlines the model into the loop. The event logic is that of
+:mod:`soccer_casadi.simulate`; a step ``h`` that ends inside a guard's bracket
+is shortened by Newton iteration on the Runge-Kutta step itself, so an event
+is located on the same polynomial the integration follows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .components import Phase
+from .hybrid import NX, HybridModel, PhaseModel
+
+#: Event kinds counted by the kernel, in the order of its count columns.
+EVENT_KINDS = ("kick_end", "apex", "touchdown", "liftoff", "rolling", "rest")
+#: Code of the "rolling" kind: a switch into ROLL from another phase is reported so.
+ROLLING_KIND = EVENT_KINDS.index("rolling")
+
+
+@dataclass(frozen=True)
+class Tableau:
+    """An explicit Runge-Kutta method: Butcher coefficients a (lower triangle), b, order."""
+
+    name: str
+    a: tuple[tuple[float, ...], ...]
+    b: tuple[float, ...]
+    order: int
+
+    @property
+    def c(self) -> tuple[float, ...]:
+        """Stage times as fractions of the step."""
+        return tuple(sum(row) for row in self.a)
+
+
+#: Classical Runge-Kutta, order 4 (Kutta 1901).
+RK4 = Tableau(
+    "rk4", ((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)), (1 / 6, 1 / 3, 1 / 3, 1 / 6), 4
+)
+#: Butcher's seven-stage method of order 6 (J. C. Butcher, J. Austral. Math. Soc. 4 (1964)
+#: 179-194; tableau as in Butcher, Numerical Methods for ODEs, 2nd ed., 2008, Sect. 325).
+RK6 = Tableau(
+    "rk6",
+    (
+        (),
+        (1 / 3,),
+        (0.0, 2 / 3),
+        (1 / 12, 1 / 3, -1 / 12),
+        (-1 / 16, 9 / 8, -3 / 16, -3 / 8),
+        (0.0, 9 / 8, -3 / 8, -3 / 4, 1 / 2),
+        (9 / 44, -9 / 11, 63 / 44, 18 / 11, 0.0, -16 / 11),
+    ),
+    (11 / 120, 0.0, 27 / 40, 27 / 40, -4 / 15, -4 / 15, 11 / 120),
+    6,
+)
+METHODS = {tableau.name: tableau for tableau in (RK4, RK6)}
+
+
+def rk_step(pm: PhaseModel, tableau: Tableau, t: ca.SX, x: ca.SX, p: ca.SX, h: ca.SX) -> ca.SX:
+    """One explicit Runge-Kutta step of the phase's explicit dynamics (symbolic)."""
+    stages: list[ca.SX] = []
+    for row, c in zip(tableau.a, tableau.c):
+        xi = x + h * sum((a * k for a, k in zip(row, stages) if a != 0.0), ca.SX.zeros(NX))
+        stages.append(pm.rhs(t + c * h, xi, p))
+    return x + h * sum((b * k for b, k in zip(tableau.b, stages) if b != 0.0), ca.SX.zeros(NX))
+
+
+def _guard_outputs(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
+    values = ca.vertcat(*[g.value(t, x, p) for g in pm.guards])
+    rates = ca.vertcat(*[g.rate(t, x, p) for g in pm.guards])
+    return ca.densify(values), ca.densify(rates)
+
+
+def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> list[ca.Function]:
+    """The advance, guard and reset Functions of one phase (names as in the module docstring)."""
+    t = ca.SX.sym("t")
+    h = ca.SX.sym("h")
+    x = ca.SX.sym("x", NX)
+    p = ca.SX.sym("p", model.p.numel())
+    k = int(pm.phase)
+    x_next = rk_step(pm, tableau, t, x, p, h)
+    g_next, r_next = _guard_outputs(pm, t + h, x_next, p)
+    functions = [
+        ca.Function(f"sc_adv_{k}", [t, x, p, h], [ca.densify(x_next), g_next, r_next]),
+        ca.Function(f"sc_grd_{k}", [t, x, p], list(_guard_outputs(pm, t, x, p))),
+    ]
+    for j, guard in enumerate(pm.guards):
+        x_plus, code = guard.reset(t, x, p)
+        functions.append(ca.Function(f"sc_rst_{k}_{j}", [t, x, p], [ca.densify(x_plus), ca.densify(code)]))
+    return functions
+
+
+def _dispatch(model: HybridModel, integrated: list[PhaseModel]) -> str:
+    """C tables and switch functions that route a phase code to its generated Functions."""
+    max_guards = max(len(pm.guards) for pm in integrated)
+    lines = [
+        f"#define SC_NP {model.p.numel()}",
+        f"#define SC_MAXG {max_guards}",
+        "static const int sc_ng[5] = {" + ", ".join(
+            str(len(model.phases[ph].guards)) if ph in model.phases and ph != Phase.REST else "0" for ph in Phase
+        ) + "};",
+    ]
+    kinds, switching = [], []
+    for ph in Phase:
+        guards = model.phases[ph].guards if ph in model.phases and ph != Phase.REST else ()
+        row_k = [EVENT_KINDS.index(g.name) for g in guards] + [0] * (max_guards - len(guards))
+        row_s = [int(g.switching) for g in guards] + [0] * (max_guards - len(guards))
+        kinds.append("{" + ", ".join(map(str, row_k)) + "}")
+        switching.append("{" + ", ".join(map(str, row_s)) + "}")
+    lines.append("static const int sc_kind[5][SC_MAXG] = {" + ", ".join(kinds) + "};")
+    lines.append("static const int sc_switching[5][SC_MAXG] = {" + ", ".join(switching) + "};")
+    adv = ["static void sc_advance(int phase, double t, const double* x, const double* p, double h,",
+           "                       double* xn, double* g, double* r, double* w) {",
+           "  const double* arg[4] = {&t, x, p, &h};",
+           "  double* res[3] = {xn, g, r};",
+           "  switch (phase) {"]
+    grd = ["static void sc_guards(int phase, double t, const double* x, const double* p,",
+           "                      double* g, double* r, double* w) {",
+           "  const double* arg[3] = {&t, x, p};",
+           "  double* res[2] = {g, r};",
+           "  switch (phase) {"]
+    rst = ["static int sc_reset(int phase, int j, double t, const double* x, const double* p,",
+           "                    double* xp, double* w) {",
+           "  const double* arg[3] = {&t, x, p};",
+           "  double code = 0.0;",
+           "  double* res[2] = {xp, &code};",
+           "  switch (phase * SC_MAXG + j) {"]
+    for pm in integrated:
+        k = int(pm.phase)
+        adv.append(f"    case {k}: sc_adv_{k}(arg, res, 0, w, 0); break;")
+        grd.append(f"    case {k}: sc_grd_{k}(arg, res, 0, w, 0); break;")
+        for j in range(len(pm.guards)):
+            rst.append(f"    case {k * max_guards + j}: sc_rst_{k}_{j}(arg, res, 0, w, 0); break;")
+    adv += ["    default: break;", "  }", "}"]
+    grd += ["    default: break;", "  }", "}"]
+    rst += ["    default: return -2;", "  }", "  return (int) lround(code);", "}"]
+    return "\n".join(lines + adv + grd + rst) + "\n"
+
+
+def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6) -> str:
+    """The complete C translation unit of the batch kernel of ``model``.
+
+    Parameters
+    ----------
+    model : HybridModel
+        The symbolic model; its structure (phases, guards, parameter layout)
+        is compiled in, the parameter values are not.
+    driver : str
+        The C event loop (:data:`soccer_casadi.batch_driver.DRIVER_SOURCE`).
+    tableau : Tableau
+        The Runge-Kutta method of every phase.
+
+    Returns
+    -------
+    str
+        C source; identical models give identical text (it is the cache key).
+    """
+    integrated = [pm for ph, pm in model.phases.items() if ph != Phase.REST]
+    generator = ca.CodeGenerator("soccer_batch.c", {"with_header": False, "casadi_real": "double"})
+    work = 0
+    for pm in integrated:
+        for function in phase_functions(model, pm, tableau):
+            generator.add(function)
+            work = max(work, function.sz_w())
+    header = f"#define SC_SZ_W {max(work, 1)}\n"
+    return generator.dump() + "\n" + header + _dispatch(model, integrated) + driver
