@@ -65,6 +65,8 @@ DEFAULT_START_ELEVATIONS = (15.0, 35.0, 55.0)
 #: A re-simulated constraint "holds" if violated by at most this (m). The RK4
 #: transcription error at N = 10 intervals per leg is ~1e-5 m (bench/results/optimal.md).
 VERIFY_TOLERANCE = 1e-3
+#: A touchdown this much (s) before the arrival is still the arrival, not a bounce before it.
+EARLY_TOUCHDOWN_TIME = 1e-3
 
 
 def _check_range(name: str, bounds: Sequence[float], unit: str) -> tuple[float, float]:
@@ -311,8 +313,12 @@ def plane_crossing(traj: Trajectory, normal: Sequence[float], offset: float) -> 
 
 
 def touchdowns_before(traj: Trajectory, t: float) -> list[float]:
-    """Times of ground touchdowns earlier than ``t`` less a tolerance (s)."""
-    return [e.t for e in traj.events_of("touchdown") if e.t < t - 1e-6]
+    """Times of ground touchdowns earlier than ``t`` by more than :data:`EARLY_TOUCHDOWN_TIME` (s).
+
+    A target on the ground is reached by a touchdown; the transcription error
+    moves it by ~1e-5 s, which is not a bounce before the target.
+    """
+    return [e.t for e in traj.events_of("touchdown") if e.t < t - EARLY_TOUCHDOWN_TIME]
 
 
 def check(holds: bool, **values: float) -> dict:

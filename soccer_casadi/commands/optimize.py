@@ -9,6 +9,7 @@ from ..cli import UsageError
 from ..cli_options import add_physics_options, parse_numbers, scenario_from_args
 from ..optimal import KickBounds, TargetProblem
 from ..optimal_freekick import FREEKICK_BOUNDS, KEEPER_HEIGHT, ROUTES, WALL_DISTANCE, WALL_HEIGHT, WALL_WIDTH, solve_free_kick
+from ..optimal_pass import DEFAULT_MAX_FORCE, PAPER_CONTACT_TIME, KickForceProblem, with_contact_time
 from ..optimal_transcription import MultipleShooting
 
 NAME = "optimize"
@@ -16,14 +17,17 @@ HELP = "optimal kicks: reach a target, beat a wall and keeper, or find the kick 
 
 #: Options that the optimiser decides and therefore must not be given.
 _DECIDED = {"v0": "--v0", "theta": "--theta", "beta": "--beta"}
+#: Options of the launch spin, decided by the optimiser in the target and free-kick problems.
+_SPIN_DECIDED = {"spin": "--spin", "spin_rps": "--spin-rps", "lever_arm": "--lever-arm", "kick_profile": "--kick-profile"}
 
 
-def _common(parser: argparse.ArgumentParser, starts: str) -> None:
+def _common(parser: argparse.ArgumentParser, starts: str | None) -> None:
     add_physics_options(parser)
     solve = parser.add_argument_group("optimisation")
     solve.add_argument("--intervals", type=int, default=10, help="RK4 shooting intervals per flight leg (default 10)")
     solve.add_argument("--substeps", type=int, default=1, help="RK4 steps per shooting interval (default 1)")
-    solve.add_argument("--starts", default=starts, help=f"starting elevations of the multi-start (degrees, default {starts})")
+    if starts is not None:
+        solve.add_argument("--starts", default=starts, help=f"starting elevations of the multi-start (degrees, default {starts})")
     solve.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
     solve.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -65,9 +69,19 @@ def register(parser: argparse.ArgumentParser) -> None:
     _common(free, "12,22")
     free.set_defaults(solve_problem=_freekick)
 
+    kick = sub.add_parser("pass", help="the paper's inverse question: the kick force P that lands the ball at a point at a time")
+    kick.add_argument("--to", required=True, metavar="X,Y,Z", help="point the ball's centre must reach (m)")
+    kick.add_argument("--time", type=float, required=True, help="arrival time from the start of the kick (s)")
+    kick.add_argument("--max-force", type=float, default=DEFAULT_MAX_FORCE, help=f"bound on |P| (N, default {DEFAULT_MAX_FORCE:g})")
+    _common(kick, None)
+    kick.set_defaults(solve_problem=_pass)
+
 
 def _refuse_decided(args: argparse.Namespace) -> None:
-    for attr, option in _DECIDED.items():
+    decided = dict(_DECIDED)
+    if args.problem != "pass":
+        decided.update(_SPIN_DECIDED)
+    for attr, option in decided.items():
         if getattr(args, attr, None) is not None:
             raise UsageError(f"{option} is decided by the optimiser; leave it out")
 
@@ -122,12 +136,27 @@ def _freekick(args: argparse.Namespace, scenario):
     )
 
 
+def _pass(args: argparse.Namespace, scenario):
+    problem = KickForceProblem(
+        with_contact_time(scenario, args.kick_duration), parse_numbers(args.to, 3, "--to"), args.time, args.max_force
+    )
+    return problem, problem.solve(method=_method(args), verbose=args.verbose)
+
+
 def _human(result: dict) -> str:
     kick = result["kick"]
-    lines = [
+    lines = []
+    if "force" in result:
+        force = result["force"]
+        lines.append(
+            f"force     |P| = {force['magnitude']:.3f} N  theta = {force['theta']:.4f} deg  beta = {force['beta']:.4f} deg"
+            f"  for dt = {force['contact_time']:g} s  (P = {', '.join(f'{v:.3f}' for v in force['P'])} N)"
+        )
+    lines += [
         f"kick      v0 = {kick['v0']:.4f} m/s  theta = {kick['theta']:.4f} deg  beta = {kick['beta']:.4f} deg"
         f"  spin = ({', '.join(f'{w:.3f}' for w in kick['spin'])}) rad/s",
-        f"flight    {result['flight_time']:.4f} s  ({result['objective']['name']} = {result['objective']['value']:.6g})",
+        f"flight    {result['flight_time']:.4f} s"
+        + (f"  ({result['objective']['name']} = {result['objective']['value']:.6g})" if "objective" in result else ""),
         f"solver    {result['solver']['status']}, {result['solver']['iterations']} iterations, {result['solver']['time_s'] * 1e3:.1f} ms",
     ]
     for name, check in result["verified"].items():
