@@ -38,6 +38,7 @@ from .optimal_transcription import (
     QUIET_IPOPT,
     WARM_IPOPT,
     CompiledSolver,
+    SolverReport,
     MultipleShooting,
     PhaseDynamics,
     ShootingLegs,
@@ -130,38 +131,6 @@ class KickBounds:
                 self.max_spin if spin_matters else 0.0,
             ]
         )
-
-
-@dataclass(frozen=True)
-class SolverReport:
-    """What IPOPT said.
-
-    Attributes
-    ----------
-    status : str
-        IPOPT's return status (``Solve_Succeeded``, ``Infeasible_Problem_Detected``, ...).
-    success : bool
-    iterations : int
-    time_s : float
-        Wall-clock time of the solve (s), building excluded.
-    build_time_s : float
-        Time spent building the solver (s); 0 when it came from the cache.
-    """
-
-    status: str
-    success: bool
-    iterations: int
-    time_s: float
-    build_time_s: float = 0.0
-
-    def as_dict(self) -> dict:
-        return {
-            "status": self.status,
-            "success": self.success,
-            "iterations": self.iterations,
-            "time_s": self.time_s,
-            "build_time_s": self.build_time_s,
-        }
 
 
 @dataclass
@@ -405,17 +374,11 @@ class FlightProblem:
         inputs = [p, start, bounds, *data.values(), *variables, opti.lam_g]
         outputs = [*variables, opti.lam_g, opti.f]
         function = opti.to_function(f"solve_{type(self).__name__}", inputs, outputs)
-        return CompiledSolver(function, (), opti.nx, opti.ng, time.perf_counter() - started)
+        return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - started)
 
     def _compiled(self, method: MultipleShooting, verbose: bool, warm: bool) -> tuple[CompiledSolver, bool]:
         key = (self._structure(), self.dynamics.signature, method, verbose, warm)
-        built: list[bool] = []
-
-        def build() -> CompiledSolver:
-            built.append(True)
-            return self._build(method, verbose, warm)
-
-        return compiled(key, build), bool(built)
+        return compiled(key, lambda: self._build(method, verbose, warm))
 
     def _guess(self, elevation_deg: float, p: np.ndarray, method: MultipleShooting) -> list:
         distance, beta = self._aim()
@@ -465,20 +428,7 @@ class FlightProblem:
             guesses = [(None, warm_start.raw[:-1])]
         else:
             guesses = [(float(e), self._guess(float(e), p, method) + [np.zeros(solver.ng)]) for e in starts]
-        results = []
-        for elevation, guess in guesses:
-            began = time.perf_counter()
-            out = solver.function(*fixed, *guess)
-            elapsed = time.perf_counter() - began
-            stats = solver.function.stats()
-            report = SolverReport(
-                str(stats.get("return_status", "unknown")),
-                bool(stats.get("success", False)),
-                int(stats.get("iter_count", -1)),
-                elapsed,
-                solver.build_time_s if built else 0.0,
-            )
-            results.append((elevation, out, report))
+        results = [(elevation, *solver.call([*fixed, *guess], built)) for elevation, guess in guesses]
         summary = [
             {"theta_guess": e, "status": r.status, "objective": self._objective_of(o), "iterations": r.iterations}
             for e, o, r in results

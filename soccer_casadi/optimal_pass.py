@@ -24,13 +24,12 @@ from .components import Phase
 from .hybrid import HybridModel
 from .optimal import (
     VERIFY_TOLERANCE,
-    SolverReport,
     _check_point,
     check,
     position_at,
     touchdowns_before,
 )
-from .optimal_transcription import QUIET_IPOPT, CompiledSolver, MultipleShooting, PhaseDynamics, ShootingLegs, compiled, rollout_legs
+from .optimal_transcription import QUIET_IPOPT, CompiledSolver, SolverReport, MultipleShooting, PhaseDynamics, ShootingLegs, compiled, rollout_legs
 from .params import ParameterError, Scenario
 from .simulate import Simulator
 from .trajectory import Trajectory
@@ -179,7 +178,7 @@ class KickForceProblem:
         opti.solver("ipopt", {"expand": True, "print_time": verbose, "detect_simple_bounds": True}, {} if verbose else dict(QUIET_IPOPT))
         variables = [force, kick.durations, flight.durations, *kick.nodes, *flight.nodes]
         function = opti.to_function("solve_pass", [p_nominal, start, target, times, *variables], [*variables, opti.f])
-        return CompiledSolver(function, (), opti.nx, opti.ng, time.perf_counter() - began)
+        return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - began)
 
     def _guess(self, method: MultipleShooting) -> list:
         """Vacuum inverse: v2 from the flight of T - dt, P = m (v2 - v1) / dt."""
@@ -210,26 +209,10 @@ class KickForceProblem:
         """
         method = method or MultipleShooting()
         key = ("pass", self.kick_dynamics.signature, self.flight_dynamics.signature, method, verbose)
-        built: list[bool] = []
-
-        def build() -> CompiledSolver:
-            built.append(True)
-            return self._build(method, verbose)
-
-        solver = compiled(key, build)
+        solver, built = compiled(key, lambda: self._build(method, verbose))
         dt = self.scenario.kick.duration
         fixed = [self.model.layout.values(), self.start, self.target, [dt, self.arrival_time, self.max_force]]
-        began = time.perf_counter()
-        out = solver.function(*fixed, *self._guess(method))
-        elapsed = time.perf_counter() - began
-        stats = solver.function.stats()
-        report = SolverReport(
-            str(stats.get("return_status", "unknown")),
-            bool(stats.get("success", False)),
-            int(stats.get("iter_count", -1)),
-            elapsed,
-            solver.build_time_s if built else 0.0,
-        )
+        out, report = solver.call([*fixed, *self._guess(method)], built)
         force = np.asarray(out[0]).reshape(-1)
         kick_end = np.asarray(out[3])[:, -1]
         launch = self.start.copy()

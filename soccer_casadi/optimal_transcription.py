@@ -17,6 +17,7 @@ shape with other numbers reuses the solver.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Callable
 
@@ -219,6 +220,38 @@ def rollout_legs(dynamics: PhaseDynamics, method: MultipleShooting, x0, p, durat
     return nodes
 
 
+@dataclass(frozen=True)
+class SolverReport:
+    """What IPOPT said.
+
+    Attributes
+    ----------
+    status : str
+        IPOPT's return status (``Solve_Succeeded``, ``Infeasible_Problem_Detected``, ...).
+    success : bool
+    iterations : int
+    time_s : float
+        Wall-clock time of the solve (s), building excluded.
+    build_time_s : float
+        Time spent building the solver (s); 0 when it came from the cache.
+    """
+
+    status: str
+    success: bool
+    iterations: int
+    time_s: float
+    build_time_s: float = 0.0
+
+    def as_dict(self) -> dict:
+        return {
+            "status": self.status,
+            "success": self.success,
+            "iterations": self.iterations,
+            "time_s": self.time_s,
+            "build_time_s": self.build_time_s,
+        }
+
+
 #: Built solver functions, keyed by problem structure.
 _SOLVERS: dict[tuple, "CompiledSolver"] = {}
 
@@ -232,24 +265,38 @@ class CompiledSolver:
     function : casadi.Function
         Outputs: the full primal vector, the constraint multipliers, the
         objective, then the problem's named outputs.
-    output_names : tuple of str
     nx, ng : int
         Number of primal variables and of constraints.
     build_time_s : float
     """
 
     function: ca.Function
-    output_names: tuple[str, ...]
     nx: int
     ng: int
     build_time_s: float
 
+    def call(self, arguments: list, fresh: bool) -> tuple[list, SolverReport]:
+        """Solve once: the outputs and IPOPT's report (``fresh``: the build time counts)."""
+        began = time.perf_counter()
+        out = self.function(*arguments)
+        elapsed = time.perf_counter() - began
+        stats = self.function.stats()
+        report = SolverReport(
+            str(stats.get("return_status", "unknown")),
+            bool(stats.get("success", False)),
+            int(stats.get("iter_count", -1)),
+            elapsed,
+            self.build_time_s if fresh else 0.0,
+        )
+        return out, report
 
-def compiled(key: tuple, build: Callable[[], CompiledSolver]) -> CompiledSolver:
-    """The cached solver for ``key``, built with ``build()`` the first time."""
-    if key not in _SOLVERS:
+
+def compiled(key: tuple, build: Callable[[], CompiledSolver]) -> tuple[CompiledSolver, bool]:
+    """The cached solver for ``key`` (built with ``build()`` the first time) and whether it was built now."""
+    fresh = key not in _SOLVERS
+    if fresh:
         _SOLVERS[key] = build()
-    return _SOLVERS[key]
+    return _SOLVERS[key], fresh
 
 
 def clear_cache() -> None:

@@ -9,7 +9,7 @@ from ..cli import UsageError
 from ..cli_options import add_physics_options, parse_numbers, scenario_from_args
 from ..optimal import KickBounds, TargetProblem
 from ..optimal_freekick import FREEKICK_BOUNDS, KEEPER_HEIGHT, ROUTES, WALL_DISTANCE, WALL_HEIGHT, WALL_WIDTH, solve_free_kick
-from ..optimal_pass import DEFAULT_MAX_FORCE, PAPER_CONTACT_TIME, KickForceProblem, with_contact_time
+from ..optimal_pass import DEFAULT_MAX_FORCE, KickForceProblem, with_contact_time
 from ..optimal_transcription import MultipleShooting
 
 NAME = "optimize"
