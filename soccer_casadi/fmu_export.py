@@ -4,7 +4,9 @@ CasADi generates the model functions as C (:mod:`soccer_casadi.fmu_model_code`);
 the FMI wrapper written for this project (the C files in ``fmu/``) implements
 the state machines, the events and the co-simulation solver. The FMU holds
 the linux64 binary, ``modelDescription.xml`` and all C sources (with
-``buildDescription.xml`` for FMI 3), so an importer can rebuild it anywhere.
+``buildDescription.xml`` for FMI 3), so an importer can rebuild it anywhere,
+and the scenario it was built from as ``resources/scenario.json`` (read by
+:func:`scenario_of_fmu`, so ``soccer fmu check`` compares like with like).
 
 Example
 -------
@@ -14,7 +16,9 @@ Example
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import json
 import os
 import shutil
 import subprocess
@@ -24,6 +28,7 @@ import uuid
 import zipfile
 from pathlib import Path
 
+from . import config
 from .fmu_model_code import config_header, generate_c, model_functions
 from .fmu_variables import fmu_interface
 from .fmu_xml import MODEL_NAME, build_description_fmi3, model_description_fmi2, model_description_fmi3
@@ -42,6 +47,8 @@ VERSION_SOURCES = {
 PLATFORM_FOLDER = {2: "linux64", 3: "x86_64-linux"}
 #: Compiler flags: only the FMI functions are exported, so several FMUs load side by side.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-DCASADI_SYMBOL_EXPORT=")
+#: Where the FMU keeps the scenario it was built from.
+SCENARIO_RESOURCE = "resources/scenario.json"
 
 
 class FmuBuildError(RuntimeError):
@@ -84,6 +91,26 @@ def compile_sources(source_dir: Path, output: Path, compiler: str | None = None)
         first = next((line for line in result.stderr.splitlines() if "error" in line), result.stderr.strip())
         raise FmuBuildError(f"{compiler} failed: {first}")
     return output
+
+
+def scenario_json(scenario: Scenario) -> str:
+    """The scenario as JSON, in the section layout of the ``models/`` TOML files."""
+    sections = {("simulation" if k == "settings" else k): v for k, v in dataclasses.asdict(scenario).items()}
+    return json.dumps(sections, indent=1)
+
+
+def scenario_of_fmu(path: str | Path) -> Scenario:
+    """The scenario an FMU built by :func:`build_fmu` was made from."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            text = archive.read(SCENARIO_RESOURCE).decode()
+    except FileNotFoundError:
+        raise ParameterError(f"no such file: {path}") from None
+    except zipfile.BadZipFile:
+        raise ParameterError(f"{path} is not an FMU (not a zip archive)") from None
+    except KeyError:
+        raise ParameterError(f"{path} has no {SCENARIO_RESOURCE}: it was not built by soccer fmu build") from None
+    return config.scenario_from_sections(json.loads(text), f"{path}:{SCENARIO_RESOURCE}")
 
 
 def _guid(*parts: str) -> str:
@@ -136,6 +163,8 @@ def build_fmu(scenario: Scenario, fmi_version: int, output: str | Path, stop_tim
             description = model_description_fmi3(interface, guid, MODEL_NAME, stop_time)
             (sources / "buildDescription.xml").write_text(build_description_fmi3(MODEL_NAME, source_names))
         (root / "modelDescription.xml").write_text(description)
+        (root / "resources").mkdir()
+        (root / SCENARIO_RESOURCE).write_text(scenario_json(scenario))
         binaries = root / "binaries" / PLATFORM_FOLDER[fmi_version]
         binaries.mkdir(parents=True)
         compile_sources(sources, binaries / f"{MODEL_NAME}.so")
