@@ -1,0 +1,126 @@
+"""Throughput of the compiled batch kernel against SciPy and NumPy baselines, in one run.
+
+Kick to first touchdown with quadratic drag and no lift (the issue-6 benchmark),
+then the full bounce-and-roll on turf. Prints kicks per second and ratios;
+timings on a shared machine are noisy, the ratios are the result.
+
+    python3 bench/bench_batch.py [--kicks 1000000] [--threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from soccer_casadi.batch import BatchKernel, launch_velocities, simulate_batch
+from soccer_casadi.config import load_ground
+from soccer_casadi.params import Air, Ball, Scenario, STANDARD_GRAVITY
+
+AIR = Air(lift="none", spin_decay=0.0)
+BALL = Ball()
+K = AIR.density * AIR.cd * math.pi * BALL.diameter**2 / 8  # Eq. 2.6 (kg/m)
+K_OVER_M = K / BALL.mass
+
+
+def kicks(n: int, seed: int = 1):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(5, 35, n), rng.uniform(5, 60, n), rng.uniform(-30, 30, n)
+
+
+def scipy_baseline(v0, theta, beta) -> np.ndarray:
+    """solve_ivp (RK45, rtol 1e-10) with a touchdown event, one kick at a time."""
+
+    def rhs(t, s):
+        v = s[3:6]
+        return np.concatenate([v, -K_OVER_M * np.linalg.norm(v) * v - [0.0, STANDARD_GRAVITY, 0.0]])
+
+    def touchdown(t, s):
+        return s[1] if t > 0 else 1.0
+
+    touchdown.terminal, touchdown.direction = True, -1
+    velocity = launch_velocities(v0, theta, beta)
+    out = np.empty(len(v0))
+    for i, v in enumerate(velocity):
+        sol = solve_ivp(rhs, (0, 20), np.concatenate([np.zeros(3), v]), events=touchdown, rtol=1e-10, atol=1e-10)
+        out[i] = sol.t_events[0][0]
+    return out
+
+
+def numpy_baseline(v0, theta, beta, h: float = 1e-3) -> np.ndarray:
+    """Vectorised RK4 over all kicks at 1 ms steps, touchdown by linear interpolation."""
+    v = launch_velocities(v0, theta, beta)
+    x = np.zeros_like(v)
+    g = np.array([0.0, STANDARD_GRAVITY, 0.0])
+    t_land = np.full(len(v0), np.nan)
+    t = 0.0
+
+    def acc(v):
+        return -K_OVER_M * np.linalg.norm(v, axis=1)[:, None] * v - g
+
+    while np.isnan(t_land).any():
+        k1x, k1v = v, acc(v)
+        k2x, k2v = v + h / 2 * k1v, acc(v + h / 2 * k1v)
+        k3x, k3v = v + h / 2 * k2v, acc(v + h / 2 * k2v)
+        k4x, k4v = v + h * k3v, acc(v + h * k3v)
+        x_new = x + h / 6 * (k1x + 2 * k2x + 2 * k3x + k4x)
+        v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        crossed = np.isnan(t_land) & (x_new[:, 1] <= 0) & (x[:, 1] > 0)
+        t_land[crossed] = t + h * x[crossed, 1] / (x[crossed, 1] - x_new[crossed, 1])
+        x, t = x_new, t + h
+    return t_land
+
+
+def timed(function, *args, **kwargs):
+    start = time.perf_counter()
+    value = function(*args, **kwargs)
+    return value, time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--kicks", type=int, default=1_000_000, help="kicks for the compiled kernel")
+    parser.add_argument("--threads", type=int, default=None, help="OpenMP threads (default: all cores)")
+    parser.add_argument("--repeat", type=int, default=3, help="kernel runs; the best is reported")
+    args = parser.parse_args()
+
+    v0, theta, beta = kicks(args.kicks)
+    simulate_batch(v0[:10], theta[:10], beta[:10], air=AIR)  # build/load the kernel outside the timing
+    n_scipy, n_numpy = 200, 20_000
+    t_scipy, s_scipy = timed(scipy_baseline, v0[:n_scipy], theta[:n_scipy], beta[:n_scipy])
+    t_numpy, s_numpy = timed(numpy_baseline, v0[:n_numpy], theta[:n_numpy], beta[:n_numpy])
+    kernel = BatchKernel(Scenario(air=AIR))
+    x0 = np.zeros((args.kicks, 9))
+    x0[:, 3:6] = launch_velocities(v0, theta, beta)
+    p = kernel.parameter_matrix(args.kicks)
+    phase0 = kernel.initial_phases(x0)
+    best = math.inf
+    for _ in range(args.repeat):
+        result, seconds = timed(kernel.run, x0, p, phase0, None, None, args.threads)
+        best = min(best, seconds)
+    rate = {"scipy": n_scipy / s_scipy, "numpy": n_numpy / s_numpy, "kernel": args.kicks / best}
+    error_scipy = np.max(np.abs(result.landing_t[:n_scipy] - t_scipy))
+    error_numpy = np.max(np.abs(result.landing_t[:n_numpy] - t_numpy))
+    print("kick to first touchdown, quadratic drag, no lift")
+    print(f"  scipy solve_ivp + event   {rate['scipy']:12,.0f} kicks/s   ({n_scipy} kicks)")
+    print(f"  numpy RK4 1 ms vectorised {rate['numpy']:12,.0f} kicks/s   ({n_numpy} kicks)")
+    print(f"  compiled batch kernel     {rate['kernel']:12,.0f} kicks/s   ({args.kicks} kicks, best of {args.repeat})")
+    print(f"  ratio kernel/scipy {rate['kernel'] / rate['scipy']:,.0f}   kernel/numpy {rate['kernel'] / rate['numpy']:,.0f}")
+    print(f"  landing-time difference: vs scipy {error_scipy:.2e} s, vs numpy {error_numpy:.2e} s")
+
+    turf = load_ground("turf")
+    n_roll = max(args.kicks // 100, 1000)
+    simulate_batch(v0[:10], theta[:10], beta[:10], air=AIR, ground=turf)
+    roll, seconds = timed(simulate_batch, v0[:n_roll], theta[:n_roll], beta[:n_roll], None, air=AIR, ground=turf,
+                          threads=args.threads)
+    print("bounce and roll to rest on turf, quadratic drag, no lift")
+    print(f"  compiled batch kernel     {n_roll / seconds:12,.0f} kicks/s   ({n_roll} kicks, "
+          f"{np.mean(roll.touchdowns):.1f} touchdowns each, all at rest: {bool(np.all(np.isfinite(roll.rest_t)))})")
+    print(f"  ratio bounce-and-roll / flight-only kernel {n_roll / seconds / rate['kernel']:.3f}")
+
+
+if __name__ == "__main__":
+    main()

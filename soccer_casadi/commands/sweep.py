@@ -1,0 +1,63 @@
+"""``soccer sweep SPEC.toml``: grids and Monte Carlo over kicks, locally or on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from ..cli import UsageError
+from ..sweep import run_sweep
+from ..sweep_spec import load_spec
+from ..sweep_summary import dispersion, dispersion_figure
+
+NAME = "sweep"
+HELP = "run a sweep or Monte Carlo study from a spec file into chunked Parquet/CSV"
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("spec", metavar="SPEC.toml", help="sweep spec (see models/sweeps/)")
+    parser.add_argument("--output", metavar="DIR", help="folder of chunk files (default: SPEC name + '.out'); "
+                        "chunks already there are kept (resume)")
+    parser.add_argument("--chunk-size", type=int, help="kicks per chunk (overrides the spec)")
+    backend = parser.add_mutually_exclusive_group()
+    backend.add_argument("--dask", choices=["local"], help="start a dask.distributed LocalCluster")
+    backend.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use a running Dask scheduler")
+    parser.add_argument("--workers", type=int, default=2, help="LocalCluster workers (with --dask local)")
+    parser.add_argument("--plot", metavar="FILE.png", help="write the dispersion figure")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise UsageError(f"--chunk-size must be >= 1, got {args.chunk_size}")
+    if args.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {args.workers}")
+    spec = load_spec(args.spec, args.chunk_size)
+    output = Path(args.output) if args.output else Path(args.spec).with_suffix(".out")
+    client = cluster = None
+    if args.dask or args.scheduler:
+        from dask.distributed import Client, LocalCluster
+
+        if args.dask:
+            cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None)
+            client = Client(cluster)
+        else:
+            try:
+                client = Client(args.scheduler, timeout=10)
+            except OSError as exc:
+                raise UsageError(f"cannot reach the Dask scheduler {args.scheduler}: {exc}") from None
+    try:
+        run_sweep(spec, output, client=client, progress=not args.quiet)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    where = "rest" if spec.scenario.ground.enabled else "landing"
+    summary = {"kicks": spec.n_kicks, "chunks": spec.n_chunks, "output": str(output),
+               where: dispersion(output, where).as_dict()}
+    if args.plot:
+        summary["figure"] = str(dispersion_figure(output, args.plot, where))
+    print(json.dumps(summary, indent=1))
+    return 0
