@@ -7,7 +7,7 @@ from soccer_casadi import Air, Ground, Kick, Phase, Scenario, Settings, simulate
 from soccer_casadi.config import load_ground
 
 
-def _bouncing(ground: Ground, dt: float, v0=12.0, theta=40.0, t_end=30.0) -> Scenario:
+def _bouncing(ground: Ground, dt: float, v0=12.0, theta=40.0, t_end=120.0) -> Scenario:
     return Scenario(
         air=Air(drag="quadratic"),
         ground=ground,
@@ -82,13 +82,17 @@ def test_stiff_ground_still_works():
     assert trajectory.rest is not None
 
 
-def test_ball_pushed_along_the_ground_grips_and_rolls_to_rest():
-    """Rolling DAE against the closed form of a shell under rolling resistance."""
+def test_rolling_ball_stops_as_the_rolling_resistance_closed_form_says():
+    """Rolling DAE against the closed form of a shell rolling under rolling resistance."""
     turf = load_ground("turf")
+    v0, beta = 3.3, np.radians(20.0)
+    radius = 0.2286 / 2
+    velocity = np.array([v0 * np.cos(beta), 0.0, -v0 * np.sin(beta)])
+    rolling_spin = (velocity[2] / radius, 0.0, -velocity[0] / radius)
     scenario = Scenario(
-        air=Air(drag="paper", K=(0.0, 0.0, 0.0)),
+        air=Air(drag="paper", K=(0.0, 0.0, 0.0), lift="none", spin_decay=0.0),
         ground=turf,
-        kick=Kick(v0=3.3, theta_deg=0.0, beta_deg=20.0),
+        kick=Kick(v0=v0, theta_deg=0.0, beta_deg=20.0, spin=rolling_spin),
         settings=Settings(t_end=30.0),
     )
     trajectory = simulate(scenario)
@@ -96,17 +100,29 @@ def test_ball_pushed_along_the_ground_grips_and_rolls_to_rest():
     assert trajectory.phase[0] == Phase.ROLL
     f = scenario.ball.inertia_factor
     g = scenario.air.gravity
-    # Without spin at first, the ball grips at once, keeping its angular momentum
-    # about the contact point: v = v0 / (1 + f). Then a = mu_r g / (1 + f).
-    v_roll = 3.3 / (1 + f)
+    # m (1 + f) a = -mu_r m g: a rolling shell decelerates at mu_r g / (1 + f).
     deceleration = turf.rolling_resistance * g / (1 + f)
-    assert np.linalg.norm(trajectory.velocity[0]) == pytest.approx(v_roll, rel=1e-12)
-    np.testing.assert_allclose(trajectory.spin[0], [trajectory.velocity[0, 2] / 0.1143, 0, -trajectory.velocity[0, 0] / 0.1143], rtol=1e-12)
-    assert trajectory.rest.t == pytest.approx(v_roll / deceleration, abs=turf.stop_speed / deceleration)
-    assert trajectory.horizontal_distance(trajectory.rest) == pytest.approx(v_roll**2 / (2 * deceleration), abs=1e-5)
-    # The normal force is the weight; y stays 0 (a genuine DAE phase).
-    np.testing.assert_allclose(trajectory.forces["contact"][:-1, 1], scenario.ball.mass * g, rtol=1e-9)
+    np.testing.assert_allclose(trajectory.velocity[0], velocity, rtol=1e-12)
+    assert trajectory.rest.t == pytest.approx(v0 / deceleration, abs=turf.stop_speed / deceleration)
+    assert trajectory.horizontal_distance(trajectory.rest) == pytest.approx(v0**2 / (2 * deceleration), abs=1e-5)
+    # Still rolling without slip at every sample; normal force = weight; y = 0 (a genuine DAE).
+    rolling = trajectory.phase == Phase.ROLL
+    np.testing.assert_allclose(trajectory.spin[rolling, 2], -trajectory.velocity[rolling, 0] / radius, atol=1e-9)
+    np.testing.assert_allclose(trajectory.forces["contact"][rolling, 1], scenario.ball.mass * g, rtol=1e-9)
     np.testing.assert_allclose(trajectory.position[:, 1], 0.0, atol=1e-12)
+
+
+def test_ball_pushed_without_spin_skids_then_rolls_then_rests():
+    trajectory = simulate(
+        Scenario(ground=load_ground("turf"), kick=Kick(v0=3.3, theta_deg=0.0, beta_deg=0.0), settings=Settings(t_end=30.0))
+    )
+    assert [e.kind for e in trajectory.events] == ["rolling", "rest"]
+    grip = trajectory.events_of("rolling")[0]
+    radius = 0.2286 / 2
+    # Coulomb skid of a shell: it grips at v = v0 / (1 + f) whatever mu is (less a little drag).
+    f = 0.6667
+    assert np.linalg.norm(grip.velocity) == pytest.approx(3.3 / (1 + f), rel=0.01)
+    assert grip.spin[2] == pytest.approx(-grip.velocity[0] / radius, rel=0.01)
 
 
 def test_no_ground_stops_at_the_first_touchdown():

@@ -50,7 +50,10 @@ def test_mirrored_orientation_mirrors_z(v0, theta, beta, drag):
 
     left, right = run(beta), run(-beta)
     assert [e.kind for e in left.events] == [e.kind for e in right.events]
-    np.testing.assert_allclose([e.t for e in left.events], [e.t for e in right.events], rtol=1e-9, atol=1e-9)
+    # Mirrored runs differ only by rounding inside the integrator (tolerance 1e-10); an event
+    # time inherits that error divided by its guard's rate, which is small for the grip
+    # (slip speed) event, hence 1e-7 s.
+    np.testing.assert_allclose([e.t for e in left.events], [e.t for e in right.events], rtol=0, atol=1e-7)
     mirror = np.array([1.0, 1.0, -1.0])
     for a, b in zip(left.events, right.events):
         np.testing.assert_allclose(a.position, b.position * mirror, atol=1e-7)
