@@ -476,8 +476,10 @@ class SensitivityAnalysis:
         for request in requests:
             if request.kind == "plane":
                 if self._plane_crossing(self.trajectory, request) is None:
+                    column = self.trajectory.state[:, "xyz".index(request.axis)]
                     raise ParameterError(
-                        f"output {request.name!r}: the nominal kick never crosses {request.axis} = {request.level:g} m"
+                        f"output {request.name!r}: the nominal kick never crosses {request.axis} = {request.level:g} m "
+                        f"(its {request.axis} runs from {column.min():.3g} to {column.max():.3g} m)"
                     )
             elif self._event_occurrence(request.kind, request.occurrence) is None:
                 raise ParameterError(
