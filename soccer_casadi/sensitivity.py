@@ -34,7 +34,7 @@ is not an independent parameter here; ``spin_*`` is the spin given with
 
 Outputs are ``<event>.<field>``: the event is ``apex``, ``landing`` (the first
 touchdown), ``rest``, any ``<kind>[n]`` (n-th event of that kind, from 1, e.g.
-``touchdown[2]``, ``liftoff[1]``), or the first crossing of a vertical plane,
+``touchdown[2]``, ``liftoff[1]``; a bare ``<kind>`` is its first), or the first crossing of a vertical plane,
 ``plane_x=11`` (x = 11 m, e.g. a goal line) or ``plane_z=-3``; the field is
 ``t`` (s), a state component ``x y z`` (m), ``vx vy vz`` (m/s), ``wx wy wz``
 (rad/s), or ``range`` (horizontal distance from the kick spot, m;
@@ -77,7 +77,7 @@ EVENT_ALIASES = {"apex": ("apex", 1), "landing": ("touchdown", 1), "rest": ("res
 _NEWTON_TOLERANCE = 1e-15
 _NEWTON_ITERATIONS = 8
 
-_INDEXED = re.compile(r"^([a-z_]+)\[(\d+)\]$")
+_INDEXED = re.compile(r"^([a-z_]+)(?:\[(\d+)\])?$")
 _PLANE = re.compile(r"^plane_([xz])=(.+)$")
 
 
@@ -259,8 +259,8 @@ def parse_output(name: str) -> OutputRequest:
         kind, occurrence = EVENT_ALIASES[base]
         return OutputRequest(name, kind, occurrence, "", 0.0, field)
     match = _INDEXED.match(base)
-    if match and int(match.group(2)) >= 1:
-        return OutputRequest(name, match.group(1), int(match.group(2)), "", 0.0, field)
+    if match and int(match.group(2) or 1) >= 1:
+        return OutputRequest(name, match.group(1), int(match.group(2) or 1), "", 0.0, field)
     match = _PLANE.match(base)
     if match:
         try:
@@ -270,7 +270,7 @@ def parse_output(name: str) -> OutputRequest:
         if math.isfinite(level):
             return OutputRequest(name, "plane", 1, match.group(1), level, field)
     raise ParameterError(
-        f"unknown output {name!r}; the event must be apex, landing, rest, <kind>[n] (n >= 1) "
+        f"unknown output {name!r}; the event must be apex, landing, rest, <kind> or <kind>[n] (n >= 1) "
         "or plane_x=<m> / plane_z=<m>"
     )
 

@@ -76,8 +76,7 @@ def elasticity_figure(result: SensitivityResult, path: str) -> str:
     e = result.elasticities()
     fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(result.outputs), 1.2 + 0.38 * len(result.parameters)))
     bound = float(np.nanmax(np.abs(e))) if np.any(np.isfinite(e)) else 1.0
-    cmap = plt.get_cmap("RdBu_r").copy()
-    cmap.set_bad("0.8")
+    cmap = plt.get_cmap("RdBu_r").with_extremes(bad="0.8")
     image = ax.imshow(np.ma.masked_invalid(e.T), cmap=cmap, vmin=-bound, vmax=bound, aspect="auto")
     ax.set_xticks(range(len(result.outputs)), result.outputs, rotation=60, ha="right", fontsize=8)
     ax.set_yticks(range(len(result.parameters)), result.parameters, fontsize=8)
