@@ -86,3 +86,44 @@ def freekick_figure(problem: "FreeKickProblem", solution: "KickSolution", path: 
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def fit_figure(observations, result, predicted: np.ndarray, path: str) -> None:
+    """Observed and fitted positions (side and top views) and the residuals of a trajectory fit.
+
+    Parameters
+    ----------
+    observations : Observations
+    result : FitResult
+    predicted : numpy.ndarray
+        (n, 3) fitted positions at the observation times (m).
+    path : str
+        PNG file to write.
+    """
+    plt = _pyplot()
+    observed = observations.position
+    fig, (side, top, residual) = plt.subplots(3, 1, figsize=(9, 10))
+    for axis, column, label in ((side, 1, "height y (m)"), (top, 2, "z across (m)")):
+        axis.plot(observed[:, 0], observed[:, column], ".", color="k", ms=4, label="observed")
+        axis.plot(predicted[:, 0], predicted[:, column], color="tab:blue", label="fitted flight")
+        axis.set_xlabel("x along the pitch (m)")
+        axis.set_ylabel(label)
+        axis.legend(fontsize=8)
+    side.set_title("side view")
+    top.set_title("top view")
+    for k, name in enumerate("xyz"):
+        residual.plot(observations.t, 100 * (observed[:, k] - predicted[:, k]), ".-", lw=0.6, label=f"{name}")
+    residual.axhline(0, color="0.5", lw=0.8)
+    residual.set_xlabel("t (s)")
+    residual.set_ylabel("observed - fitted (cm)")
+    residual.set_title(f"residuals: rms {100 * result.residual_rms:.2f} cm, estimated noise {100 * result.sigma:.2f} cm")
+    residual.legend(fontsize=8)
+    v0, v0_se = result.estimate("v0")
+    theta, theta_se = result.estimate("theta")
+    beta, beta_se = result.estimate("beta")
+    fig.suptitle(
+        f"fit: v0 = {v0:.2f} +/- {v0_se:.2f} m/s, theta = {theta:.2f} +/- {theta_se:.2f} deg, beta = {beta:.2f} +/- {beta_se:.2f} deg"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

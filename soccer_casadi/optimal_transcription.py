@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -77,14 +77,34 @@ class PhaseDynamics:
         w = 0 is invariant (dw/dt vanishes at w = 0, so an unspun ball never
         starts spinning); the Magnus terms then drop out of the expressions
         exactly instead of being integrated as zeros.
+    scaled_forces : sequence of str
+        Names of component forces (``"drag"``, ``"magnus"``) multiplied by a
+        scale factor appended to the parameter vector (1 is the model as it is).
     """
 
-    def __init__(self, model: HybridModel, phase: Phase = Phase.FLIGHT, zero_spin: bool = False) -> None:
+    def __init__(
+        self, model: HybridModel, phase: Phase = Phase.FLIGHT, zero_spin: bool = False, scaled_forces: Sequence[str] = ()
+    ) -> None:
         self.model = model
         self.phase = phase
-        model_rhs = model.phases[phase].rhs
-        t, x, p = ca.SX.sym("t"), ca.SX.sym("x", NX), ca.SX.sym("p", model.p.numel())
-        xdot = model_rhs(t, x, p)
+        self.scaled_forces = tuple(scaled_forces)
+        phase_model = model.phases[phase]
+        unknown = [name for name in self.scaled_forces if name not in model.force_names]
+        if unknown:
+            raise ParameterError(
+                f"no force {', '.join(unknown)} in this model to scale; it has: {', '.join(model.force_names)}"
+            )
+        t, x, p_model = ca.SX.sym("t"), ca.SX.sym("x", NX), ca.SX.sym("p", model.p.numel())
+        scales = ca.SX.sym("scale", len(self.scaled_forces))
+        p = ca.vertcat(p_model, scales)
+        #: Length of the parameter vector: the model's, then one scale factor per scaled force.
+        self.n_p = p.numel()
+        xdot = phase_model.rhs(t, x, p_model)
+        if self.scaled_forces:
+            forces = dict(zip(model.force_names, phase_model.forces(t, x, p_model)))
+            mass = p_model[model.layout.index("mass")]
+            extra = sum(((scales[k] - 1) * forces[name] for k, name in enumerate(self.scaled_forces)), ca.SX.zeros(3))
+            xdot = xdot + ca.vertcat(ca.SX.zeros(3), extra / mass, ca.SX.zeros(3))
         #: Whether the spin (x[6:9]) acts on the motion in this phase.
         self.spin_matters: bool = bool(ca.depends_on(xdot[0:6], x[6:9]))
         #: Whether the spin is held at zero: asked for, and w = 0 is invariant (dw/dt = 0 there).
@@ -94,7 +114,10 @@ class PhaseDynamics:
             if all(without_spin[i].is_zero() for i in range(6, 9)):
                 xdot = ca.substitute(xdot, x[6:9], ca.SX.zeros(3))
                 self.zero_spin = True
+        xdot = ca.cse(xdot)
         rhs = ca.Function(f"rhs_{phase.name.lower()}", [t, x, p], [xdot])
+        #: ``(t, x, p) -> dx/dt`` as transcribed (spin held, forces scaled).
+        self.rhs = rhs
         #: Indices of the states that change in this phase.
         self.moving: tuple[int, ...] = tuple(i for i in range(NX) if not xdot[i].is_zero())
         #: Indices of the states that stay constant in this phase.
@@ -128,7 +151,7 @@ class PhaseDynamics:
             t0, H = ca.SX.sym("t0"), ca.SX.sym("H")
             xm = ca.SX.sym("xm", len(self.moving))
             xc = ca.SX.sym("xc", len(self.constant))
-            p = ca.SX.sym("p", self.model.p.numel())
+            p = ca.SX.sym("p", self.n_p)
             h = H / substeps
             state = xm
             for k in range(substeps):

@@ -1,0 +1,142 @@
+"""Trajectory fitting on synthetic tracking data with known truth (made by the exact-event simulator)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from soccer_casadi.cli import main
+from soccer_casadi.fitting import Observations, TrajectoryFit
+from soccer_casadi.hybrid import HybridModel
+from soccer_casadi.kick import velocity_components
+from soccer_casadi.params import Air, Ground, Kick, ParameterError, Scenario
+from soccer_casadi.simulate import Simulator
+
+NO_GROUND = Scenario(ground=Ground(name="none"))
+#: Tracking noise of the synthetic data (m): camera systems report ~1-2 cm.
+NOISE = 0.02
+
+
+def _truth_flight(scenario: Scenario, v0, theta_deg, beta_deg, spin=(0.0, 0.0, 0.0), start=(0.1, 0.0, -0.2), t_end=1.0):
+    x0 = np.r_[start, velocity_components(v0, math.radians(theta_deg), math.radians(beta_deg)), spin]
+    return Simulator(HybridModel(scenario)).run(x0=x0, t_end=t_end, dt=0.02)
+
+
+def _noisy(trajectory, seed: int) -> Observations:
+    rng = np.random.default_rng(seed)
+    return Observations(trajectory.t, trajectory.position + rng.normal(0.0, NOISE, trajectory.position.shape))
+
+
+def _z_scores(result, truth: dict) -> dict:
+    return {name: (result.estimate(name)[0] - value) / result.estimate(name)[1] for name, value in truth.items()}
+
+
+TRUTH = {"x0": 0.1, "y0": 0.0, "z0": -0.2, "v0": 25.0, "theta": 20.0, "beta": 5.0}
+
+
+def test_noise_free_data_give_back_the_truth():
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    result = TrajectoryFit(NO_GROUND, Observations(flight.t, flight.position), scales=("drag",), fit_spin=False).solve()
+    assert result.solver.success
+    estimates = dict(zip(result.names, result.values))
+    for name, value in {**TRUTH, "drag_scale": 1.0}.items():
+        # RK4 with 0.02 s steps is ~1e-6 m off the exact flight; that is all that is left to fit.
+        assert estimates[name] == pytest.approx(value, abs=1e-4), name
+    assert result.residual_rms < 1e-5
+
+
+def test_truth_within_three_standard_errors_and_noise_recovered():
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    result = TrajectoryFit(NO_GROUND, _noisy(flight, seed=3), scales=("drag",), fit_spin=False).solve()
+    z = _z_scores(result, {**TRUTH, "drag_scale": 1.0})
+    assert all(abs(v) < 3.0 for v in z.values()), z
+    # 138 residuals: the noise estimate is good to ~1/sqrt(2 x 131) = 6 %.
+    assert result.sigma == pytest.approx(NOISE, rel=0.2)
+
+
+def test_standard_errors_cover_the_truth_as_often_as_they_should():
+    # 25 noisy copies: a 2-sigma interval holds the truth 95 % of the time; 150 intervals, expect ~142.
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    inside = total = 0
+    for seed in range(25):
+        result = TrajectoryFit(NO_GROUND, _noisy(flight, seed), fit_spin=False).solve()
+        z = _z_scores(result, TRUTH)
+        inside += sum(abs(v) < 2.0 for v in z.values())
+        total += len(z)
+    # Binomial(150, 0.95): mean 142.5, sd 2.7; 134 is 3 sd below.
+    assert inside >= 134, f"{inside} of {total}"
+
+
+def test_spin_and_drag_scale_are_recovered_from_a_curling_kick():
+    spin = (0.0, 30.0, 10.0)
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0, spin=spin)
+    result = TrajectoryFit(NO_GROUND, _noisy(flight, seed=1), scales=("drag",)).solve()
+    assert result.solver.success
+    z = _z_scores(result, {**TRUTH, "wx": 0.0, "wy": 30.0, "wz": 10.0, "drag_scale": 1.0})
+    assert all(abs(v) < 3.0 for v in z.values()), z
+    # Sidespin about y bends the ball: it is the best-determined spin component.
+    assert result.estimate("wy")[1] < 3.0
+
+
+def test_lift_scale_is_determined_with_the_measured_spin():
+    spin = (0.0, 30.0, 10.0)
+    scenario = NO_GROUND.replace(kick=Kick(spin=spin))
+    flight = _truth_flight(scenario, 25.0, 20.0, 5.0, spin=spin)
+    result = TrajectoryFit(scenario, _noisy(flight, seed=2), scales=("drag", "lift"), fit_spin=False).solve()
+    z = _z_scores(result, {**TRUTH, "drag_scale": 1.0, "lift_scale": 1.0})
+    assert all(abs(v) < 3.0 for v in z.values()), z
+    assert result.estimate("lift_scale")[1] < 0.05
+
+
+def test_paper_drag_law_fits_too():
+    scenario = NO_GROUND.replace(air=Air(drag="paper"))
+    flight = _truth_flight(scenario, 20.0, 30.0, 30.0)
+    result = TrajectoryFit(scenario, _noisy(flight, seed=5), scales=("drag",), fit_spin=False).solve()
+    z = _z_scores(result, {"v0": 20.0, "theta": 30.0, "beta": 30.0, "drag_scale": 1.0})
+    assert all(abs(v) < 3.0 for v in z.values()), z
+
+
+def _write(path, rows, header="t,x,y,z"):
+    path.write_text(header + "\n" + "\n".join(",".join(str(v) for v in row) for row in rows) + "\n")
+    return path
+
+
+def test_csv_round_trip_through_the_command(tmp_path, capsys):
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    data = _noisy(flight, seed=4)
+    path = _write(tmp_path / "obs.csv", np.c_[data.t, data.position], header="t,x,y,z")
+    assert main(["fit", str(path), "--ground", "none", "--spin", "0,0,0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert abs(out["kick"]["v0"] - 25.0) < 3 * out["estimates"]["v0"]["standard_error"]
+    assert set(out) >= {"estimates", "kick", "sigma_m", "solver", "correlation"}
+
+
+@pytest.mark.parametrize(
+    "header, rows, message",
+    [
+        ("t,x,y", [[0, 0, 0]] * 8, "missing z"),
+        ("t,x,y,z", [[0, 0, 0, 0], [0.1, 1, 1, 1], [0.1, 2, 2, 2]] + [[0.2 + i, 1, 1, 1] for i in range(5)], "increase strictly"),
+        ("t,x,y,z", [[i * 0.1, 1, 1, 1] for i in range(3)], "at least 6"),
+        ("t,x,y,z", [[0, "a", 0, 0]] * 8, "must be numbers"),
+    ],
+)
+def test_bad_csv_gives_one_line_and_status_2(tmp_path, capsys, header, rows, message):
+    path = _write(tmp_path / "bad.csv", rows, header)
+    assert main(["fit", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
+
+
+def test_lift_scale_without_spin_is_refused():
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    with pytest.raises(ParameterError, match="needs Magnus lift and a spinning ball"):
+        TrajectoryFit(NO_GROUND, Observations(flight.t, flight.position), scales=("lift",), fit_spin=False)
+
+
+def test_unknown_scale_is_refused():
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    with pytest.raises(ParameterError, match="scale factors can be"):
+        TrajectoryFit(NO_GROUND, Observations(flight.t, flight.position), scales=("wind",))
