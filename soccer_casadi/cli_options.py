@@ -126,6 +126,10 @@ def _air_options(args: argparse.Namespace, air: dict[str, Any]) -> None:
             raise ParameterError("give --density, or --altitude/--temperature/--pressure to compute it, not both")
         air.pop("density", None)
         air.update(located)
+    elif args.density is not None:
+        # an explicit density replaces a standard atmosphere named in the --config file
+        for key in ("altitude", "temperature_c", "pressure"):
+            air.pop(key, None)
     for option, key in (("cd", "cd"), ("density", "density"), ("spin_decay", "spin_decay"),
                         ("wind_height", "wind_reference_height"), ("roughness", "wind_roughness")):
         if getattr(args, option) is not None:

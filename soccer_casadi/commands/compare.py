@@ -80,17 +80,22 @@ def case_summary(label: str, trajectory: Trajectory) -> dict:
 
 
 def comparison_figure(cases: list[tuple[str, Trajectory]], path: str) -> None:
-    """Top view (x-z) and side view (x-y) of every case, saved as a PNG."""
+    """Top view (x-z), side view (x-y) and ground speed over time of every case, saved as a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (top, side) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    fig = plt.figure(figsize=(9, 9.5))
+    top = fig.add_subplot(3, 1, 1)
+    side = fig.add_subplot(3, 1, 2, sharex=top)
+    speed = fig.add_subplot(3, 1, 3)
     for label, trajectory in cases:
         position = trajectory.position
         (line,) = top.plot(position[:, 0], position[:, 2], label=label)
         side.plot(position[:, 0], position[:, 1], color=line.get_color())
+        ground_speed = (trajectory.velocity[:, 0] ** 2 + trajectory.velocity[:, 2] ** 2) ** 0.5
+        speed.plot(trajectory.t, ground_speed, color=line.get_color())
         for event in trajectory.events_of("touchdown") + trajectory.events_of("rest"):
             marker = "o" if event.kind == "touchdown" else "s"
             top.plot(event.position[0], event.position[2], marker, color=line.get_color(), markersize=4)
@@ -105,6 +110,9 @@ def comparison_figure(cases: list[tuple[str, Trajectory]], path: str) -> None:
     side.set_ylabel("y height (m)")
     side.set_title("side view")
     side.grid(True, alpha=0.3)
+    speed.set_xlabel("time (s)")
+    speed.set_ylabel("horizontal speed (m/s)")
+    speed.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
