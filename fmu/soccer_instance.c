@@ -35,11 +35,6 @@ int sc_is_real_vr(unsigned vr) {
     return vr < SM_VR_END && vr != SM_VR_PHASE && vr != SM_VR_EVENT_COUNT;
 }
 
-static const char *state_name(int i) {
-    static const char *names[] = {"x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"};
-    return names[i];
-}
-
 /* Put the current inputs into the parameter vector (constant within a step). */
 static void apply_inputs(SoccerSnapshot *s) {
     for (int i = 0; i < 3; i++) s->p[SM_WIND_TO_P[i]] = s->u[i];

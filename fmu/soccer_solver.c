@@ -154,8 +154,8 @@ ScStatus solver_advance(SoccerInstance *inst, double t_end) {
     if (sm_guards(s->phase, s->t, s->x, s->p, g0) || sm_rates(s->phase, s->t, s->x, s->p, r0)) goto failed;
     for (long n = 0; n < MAX_STEPS_PER_CALL; n++) {
         double error, hs, factor;
-        int last, j;
-        double tau;
+        int last, j = -1;
+        double tau = 0;
         if (h > h_max) h = h_max;
         hs = h;
         last = s->t + hs >= t_end;

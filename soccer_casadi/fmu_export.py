@@ -69,7 +69,8 @@ def wrapper_dir() -> Path:
     raise ParameterError("cannot find the FMI wrapper sources (fmu/); set SOCCER_CASADI_FMU to that folder")
 
 
-def compile_sources(source_dir: Path, output: Path, compiler: str | None = None) -> Path:
+def compile_sources(source_dir: Path, output: Path, compiler: str | None = None,
+                    extra_flags: tuple[str, ...] = ()) -> Path:
     """Compile every ``*.c`` in ``source_dir`` into the shared library ``output``.
 
     Parameters
@@ -80,12 +81,14 @@ def compile_sources(source_dir: Path, output: Path, compiler: str | None = None)
         The ``.so`` to write.
     compiler : str, optional
         C compiler; default ``$CC`` or ``gcc``.
+    extra_flags : tuple of str
+        Further compiler flags (e.g. warnings as errors).
     """
     compiler = compiler or os.environ.get("CC", "gcc")
     if shutil.which(compiler) is None:
         raise FmuBuildError(f"C compiler {compiler!r} not found; install gcc or set CC")
     sources = sorted(str(p) for p in source_dir.glob("*.c"))
-    command = [compiler, *CFLAGS, "-I", str(source_dir), *sources, "-o", str(output), "-lm"]
+    command = [compiler, *CFLAGS, *extra_flags, "-I", str(source_dir), *sources, "-o", str(output), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         first = next((line for line in result.stderr.splitlines() if "error" in line), result.stderr.strip())

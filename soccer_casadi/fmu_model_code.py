@@ -223,7 +223,7 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
         _c_array("double", "SM_Q_START", [v.start for v in params], _c_double),
         _c_array("int", "SM_Q_TO_P", list(interface.parameter_to_model)),
         _c_array("int", "SM_Q_SIGN", signs),
-        _c_array("char*", "SM_Q_NAMES", [v.name for v in params], _c_string),
+        _c_array("char *const", "SM_Q_NAMES", [v.name for v in params], _c_string),
         _c_array("int", "SM_WIND_TO_P", list(interface.wind_to_model)),
         _c_array("double", "SM_U_START", [v.start for v in interface.of_kind("input")], _c_double),
         _c_array("double", "SM_P_NOMINAL", list(model.layout.values()), _c_double),

@@ -7,6 +7,7 @@ the same times; event times come from the FMU's ``last_event_time`` output.
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 import xml.etree.ElementTree as ET
 import zipfile
@@ -313,6 +314,22 @@ def test_shipped_sources_rebuild_into_a_working_binary(fmus, version, tmp_path):
     rebuilt = run_fmu(unzipped, "CoSimulation", 0.1, 3.0)
     for field in ("x", "y", "z", "event_count", "last_event_time"):
         np.testing.assert_allclose(rebuilt[field], original[field], rtol=0, atol=1e-12)
+
+
+#: Warnings the wrapper must compile without; CasADi's generated code leaves parameters unused.
+STRICT_FLAGS = ("-Wall", "-Wextra", "-Wno-unused-parameter", "-pedantic", "-Werror")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_sources_compile_cleanly_and_export_only_fmi_functions(fmus, version, tmp_path):
+    """No warnings; internal symbols hidden, so FMUs of different scenarios load side by side."""
+    unzipped = Path(fmpy.extract(str(fmus["paper", version]), unzipdir=str(tmp_path / "fmu")))
+    library = compile_sources(unzipped / "sources", tmp_path / "strict.so", extra_flags=STRICT_FLAGS)
+    loaded = ctypes.CDLL(str(library))
+    assert getattr(loaded, f"fmi{version}GetVersion")
+    for internal in ("sc_rhs", "sm_rhs", "sc_do_step", "solver_advance", "sc_fire"):
+        with pytest.raises(AttributeError):
+            getattr(loaded, internal)
 
 
 def test_cli_builds_an_fmu_and_its_check_passes(tmp_path, capsys):
