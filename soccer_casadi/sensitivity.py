@@ -51,7 +51,7 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
-from .components import Phase
+from .components import STOP, Phase
 from .hybrid import NX, STATE_NAMES, HybridModel
 from .kick import velocity_components
 from .params import ParameterError, Scenario
@@ -73,8 +73,9 @@ FIELD_UNITS = {"t": "s", "range": "m", "distance": "m"}
 FIELD_UNITS.update({name: ("m" if i < 3 else "m/s" if i < 6 else "rad/s") for i, name in enumerate(STATE_NAMES)})
 EVENT_ALIASES = {"apex": ("apex", 1), "landing": ("touchdown", 1), "rest": ("rest", 1)}
 
-#: Newton refinement of the expansion points (s, relative) and its iteration cap.
-_NEWTON_TOLERANCE = 1e-15
+#: Newton refinement of the expansion points: the last step taken without a new
+#: integration (s), and the iteration cap.
+_NEWTON_LAST_STEP = 1e-10
 _NEWTON_ITERATIONS = 8
 
 _INDEXED = re.compile(r"^([a-z_]+)(?:\[(\d+)\])?$")
@@ -323,10 +324,20 @@ def nominal_segments(model: HybridModel, trajectory: Trajectory, p: np.ndarray) 
     for event in trajectory.events:
         pm = model.phases[event.phase_before]
         x = np.concatenate([event.position, event.velocity, event.spin])
-        candidates = [j for j, g in enumerate(pm.guards) if g.name == event.kind or event.kind == "rolling"]
+        after = STOP if event.phase_after is None else int(event.phase_after)
+        candidates = [
+            j for j, g in enumerate(pm.guards)
+            if (g.name == event.kind or event.kind == "rolling") and int(round(float(g.reset(event.t, x, p)[1]))) == after
+        ]
         if not candidates:
             raise ParameterError(f"event {event.kind!r} has no guard in phase {event.phase_before.name}")
-        j = min(candidates, key=lambda j: abs(float(pm.guards[j].value(event.t, x, p))))
+
+        def time_to_zero(j: int) -> float:
+            """|g / g'| (s): the same unit for every guard."""
+            rate = float(pm.guards[j].rate(event.t, x, p))
+            return abs(float(pm.guards[j].value(event.t, x, p)) / rate) if rate != 0 else math.inf
+
+        j = min(candidates, key=time_to_zero)
         segments.append(Segment(event.phase_before, start, event.t, j, event.kind, event.phase_after))
         start = event.t
     last_phase = Phase(int(trajectory.phase[-1]))
@@ -557,6 +568,7 @@ class SensitivityAnalysis:
         planes: dict[str, float] = {}
         for k, seg in enumerate(self.segments):
             advance = self._advance[seg.phase]
+            pm = model.phases[seg.phase]
             for request in self.requests:
                 if request.kind == "plane" and self._plane_segments[request.name][0] == k:
                     axis = "xyz".index(request.axis)
@@ -564,20 +576,22 @@ class SensitivityAnalysis:
                     def offset(t: float, xs: np.ndarray, axis=axis, level=request.level):
                         return xs[axis] - level, xs[3 + axis]
 
-                    planes[request.name] = _newton_time(advance, offset, x, p, T, self._plane_segments[request.name][1])
+                    guess = self._plane_segments[request.name][1]
+                    planes[request.name] = _newton_time(advance, pm.rhs, offset, x, p, T, guess)[0]
             if seg.guard is None:
                 break
-            pm = model.phases[seg.phase]
             guard = pm.guards[seg.guard]
 
             def guard_at(t: float, xs: np.ndarray, guard=guard):
                 return float(guard.value(t, xs, p)), float(guard.rate(t, xs, p))
 
-            t_event = T if seg.end == seg.start else _newton_time(advance, guard_at, x, p, T, seg.end)
+            if seg.end == seg.start:
+                t_event, x_event = T, x
+            else:
+                t_event, x_event = _newton_time(advance, pm.rhs, guard_at, x, p, T, seg.end)
             ends.append(t_event)
             if seg.after is None:
                 break
-            x_event = _advance_numeric(advance, x, p, T, t_event - T)
             x = np.asarray(guard.reset(t_event, x_event, p)[0], float).reshape(-1)
             T = t_event
         return ends, planes
@@ -687,16 +701,26 @@ def _advance_numeric(advance: ca.Function, x: np.ndarray, p: np.ndarray, t0: flo
     return np.asarray(advance(x, p, t0, h), float).reshape(-1) if h != 0.0 else np.asarray(x, float)
 
 
-def _newton_time(advance: ca.Function, condition, x: np.ndarray, p: np.ndarray, t0: float, guess: float) -> float:
-    """Root near ``guess`` of ``condition(t, x(t)) -> (value, rate)`` along one segment, by Newton."""
+def _newton_time(advance: ca.Function, rhs: ca.Function, condition, x: np.ndarray, p: np.ndarray, t0: float, guess: float):
+    """Root near ``guess`` of ``condition(t, x(t)) -> (value, rate)`` along one segment, by Newton.
+
+    Returns the root and the state there. The last Newton step (at most
+    :data:`_NEWTON_LAST_STEP`) is taken without integrating again: the next
+    correction would be ~|g''/g'| step^2 < 1e-17 s for the guards of this model,
+    and the state is moved along f by the step (error |x''| step^2 / 2 < 1e-15).
+    """
     t = guess
     for _ in range(_NEWTON_ITERATIONS):
-        value, rate = condition(t, _advance_numeric(advance, x, p, t0, t - t0))
+        xt = _advance_numeric(advance, x, p, t0, t - t0)
+        value, rate = condition(t, xt)
         step = -value / rate if rate != 0 else 0.0
+        if abs(step) <= _NEWTON_LAST_STEP:
+            return t + step, xt + np.asarray(rhs(t, xt, p), float).reshape(-1) * step
         t += step
-        if abs(step) <= _NEWTON_TOLERANCE * max(1.0, abs(t)):
-            break
-    return t
+    raise ParameterError(
+        f"event time did not converge near t = {guess:.6g} s on the derivative graph's integration; "
+        "try a tighter --tolerance"
+    )
 
 
 def _field(field: str, t, x, start: np.ndarray):
