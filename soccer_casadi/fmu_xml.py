@@ -18,6 +18,7 @@ from datetime import datetime, timezone
 
 from . import __version__
 from .fmu_variables import FmuInterface, Variable
+from .params import ParameterError
 
 #: SI base-unit exponents (and factor) of every unit the FMU declares.
 UNITS: dict[str, dict[str, float]] = {
@@ -33,6 +34,7 @@ UNITS: dict[str, dict[str, float]] = {
     "N.s/m": {"kg": 1, "s": -1},
     "kg/m": {"kg": 1, "m": -1},
     "kg/m3": {"kg": 1, "m": -3},
+    "Pa.s": {"kg": 1, "m": -1, "s": -1},
     "deg": {"rad": 1, "factor": math.pi / 180},
 }
 
@@ -54,7 +56,9 @@ def _units(interface: FmuInterface) -> ET.Element:
     used = sorted({v.unit for v in interface.variables if v.unit})
     unknown = [u for u in used if u not in UNITS]
     if unknown:
-        raise ValueError(f"no SI definition for unit(s) {', '.join(unknown)}; add them to fmu_xml.UNITS")
+        raise ParameterError(
+            f"cannot export unit(s) {', '.join(unknown)} to an FMU: add their SI definition to fmu_xml.UNITS"
+        )
     element = ET.Element("UnitDefinitions")
     for name in used:
         unit = ET.SubElement(element, "Unit", name=name)

@@ -122,6 +122,31 @@ def test_runs_agree_with_simulate(fmus, name, version, fmi_type, step):
     assert agreement.events_seen >= (2 if name == "bounces" else 1)
 
 
+#: Structures beyond the two main cases: a half-sine kick phase off the centre, spin with Magnus
+#: lift and Cd(Re)/C_L(S) tables, and a log-profile wind (its reference-height wind as the inputs).
+VARIANTS = {
+    "kick_phase": Scenario(ground=config.load_ground("grass"), settings=Settings(t_end=4.0),
+                           kick=Kick(duration=0.01, profile="half_sine", lever_arm=(0.0, -0.03, 0.05))),
+    "spin_tables": Scenario(ground=config.load_ground("turf"), settings=Settings(t_end=4.0),
+                            air=Air(drag="table", lift="table"), kick=Kick(spin=(12.0, 18.0, -6.0))),
+    "log_wind": Scenario(ground=config.load_ground("grass"), settings=Settings(t_end=4.0),
+                         air=Air(wind=(-5.0, 0.0, 2.0), wind_profile="log")),
+}
+
+
+@pytest.mark.parametrize("name", list(VARIANTS))
+def test_structural_variants_agree_with_simulate(name, tmp_path):
+    scenario = VARIANTS[name]
+    path = build_fmu(scenario, 2, tmp_path / f"{name}.fmu")
+    assert validate_fmu(str(path)) == []
+    model = HybridModel(scenario)
+    ref = Simulator(model).run(t_end=scenario.settings.t_end, dt=0.1)
+    assert len(ref.events) >= 3
+    for fmi_type in ("CoSimulation", "ModelExchange"):
+        agreement = compare(run_fmu(path, fmi_type, 0.1, scenario.settings.t_end), ref)
+        assert agreement.passed, f"{fmi_type}: {agreement.describe()}"
+
+
 def test_co_simulation_locates_a_bounce_inside_a_long_step(fmus):
     """A whole bounce (touchdown and lift-off, 8 ms apart) inside one 100 ms step: both are fired."""
     result = run_fmu(fmus["bounces", 2], "CoSimulation", 0.1, 3.0)
