@@ -20,8 +20,26 @@ def register(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--plot", metavar="FILE.png", help="write a figure of the trajectory")
 
 
+def _conditions(scenario) -> dict:
+    """The air and launch the kick was simulated with (SI units)."""
+    air, kick = scenario.air, scenario.kick
+    out = {
+        "air": {"density": air.density, "viscosity": air.viscosity, "drag": air.drag, "lift": air.lift,
+                "wind": list(air.wind), "wind_profile": air.wind_profile},
+        "ground": scenario.ground.name,
+    }
+    if air.located:
+        out["air"].update(altitude=air.altitude, temperature_c=air.temperature_c, pressure=air.pressure)
+    return out
+
+
 def _human(summary: dict) -> str:
     lines = []
+    air = summary["conditions"]["air"]
+    lines.append(
+        f"air       rho = {air['density']:.4f} kg/m3, drag {air['drag']}, lift {air['lift']}, "
+        f"wind {air['wind_profile']} ({air['wind'][0]:g}, {air['wind'][1]:g}, {air['wind'][2]:g}) m/s"
+    )
     if "apex" in summary:
         a = summary["apex"]
         lines.append(f"apex      t = {a['t']:.4f} s  at ({a['position'][0]:.3f}, {a['position'][1]:.3f}, {a['position'][2]:.3f}) m")
@@ -56,5 +74,6 @@ def run(args: argparse.Namespace) -> int:
 
         trajectory_figure(trajectory, args.plot)
     summary = trajectory.summary()
+    summary["conditions"] = _conditions(scenario)
     print(json.dumps(summary, indent=1) if args.json else _human(summary))
     return 0
