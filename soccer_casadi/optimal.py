@@ -369,7 +369,7 @@ class FlightProblem:
         ipopt = {} if verbose else dict(QUIET_IPOPT)
         if warm:
             ipopt.update(WARM_IPOPT)
-        opti.solver("ipopt", {"expand": True, "print_time": verbose, "detect_simple_bounds": True}, ipopt)
+        opti.solver("ipopt", {"expand": method.expand, "print_time": verbose, "detect_simple_bounds": True, "calc_lam_p": False}, ipopt)
         variables = [v0, theta, beta, spin, legs.durations, *legs.nodes]
         inputs = [p, start, bounds, *data.values(), *variables, opti.lam_g]
         outputs = [*variables, opti.lam_g, opti.f]

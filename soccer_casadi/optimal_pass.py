@@ -175,7 +175,8 @@ class KickForceProblem:
         opti.subject_to(flight.end_state(0)[0:3] == target)
         opti.subject_to(ca.dot(force, force) <= times[2] ** 2)
         opti.minimize(ca.dot(force, force) / times[2] ** 2)
-        opti.solver("ipopt", {"expand": True, "print_time": verbose, "detect_simple_bounds": True}, {} if verbose else dict(QUIET_IPOPT))
+        options = {"expand": method.expand, "print_time": verbose, "detect_simple_bounds": True, "calc_lam_p": False}
+        opti.solver("ipopt", options, {} if verbose else dict(QUIET_IPOPT))
         variables = [force, kick.durations, flight.durations, *kick.nodes, *flight.nodes]
         function = opti.to_function("solve_pass", [p_nominal, start, target, times, *variables], [*variables, opti.f])
         return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - began)

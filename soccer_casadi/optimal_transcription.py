@@ -52,12 +52,20 @@ class MultipleShooting:
         Shooting intervals per leg.
     substeps : int
         RK4 steps per shooting interval.
+    expand : bool
+        Expand the NLP into scalar expressions (SX) before IPOPT. Building
+        takes ~3x longer, each solve ~1.5x less; for one-off solves leave it
+        off, for many solves of one structure turn it on
+        (bench/results/optimal.md).
     """
 
     N: int = 10
     substeps: int = 1
+    expand: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.expand, bool):
+            raise ParameterError(f"MultipleShooting.expand must be True or False, got {self.expand!r}")
         for name in ("N", "substeps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

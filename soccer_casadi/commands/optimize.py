@@ -26,6 +26,9 @@ def _common(parser: argparse.ArgumentParser, starts: str | None) -> None:
     solve = parser.add_argument_group("optimisation")
     solve.add_argument("--intervals", type=int, default=10, help="RK4 shooting intervals per flight leg (default 10)")
     solve.add_argument("--substeps", type=int, default=1, help="RK4 steps per shooting interval (default 1)")
+    solve.add_argument(
+        "--expand", action="store_true", help="expand the NLP to scalar expressions: slower to build, faster per solve"
+    )
     if starts is not None:
         solve.add_argument("--starts", default=starts, help=f"starting elevations of the multi-start (degrees, default {starts})")
     solve.add_argument("--verbose", action="store_true", help="show IPOPT's iterations")
@@ -96,7 +99,7 @@ def _bounds(args: argparse.Namespace) -> KickBounds:
 
 
 def _method(args: argparse.Namespace) -> MultipleShooting:
-    return MultipleShooting(N=args.intervals, substeps=args.substeps)
+    return MultipleShooting(N=args.intervals, substeps=args.substeps, expand=args.expand)
 
 
 def _starts(args: argparse.Namespace) -> list[float]:
