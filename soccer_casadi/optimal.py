@@ -439,12 +439,12 @@ class FlightProblem:
         _, out, report = results[best]
         solution = self._solution(out, report, method, p)
         solution.starts, solution.chosen_start = summary, best
-        if len(succeeded) > 1:
-            values = sorted({round(float(results[i][1][-1]), 6) for i in succeeded})
-            if len(values) > 1:
-                solution.notes.append(
-                    f"{len(values)} distinct local optima among {len(succeeded)} converged starts; the best is reported"
-                )
+        best_value = float(results[best][1][-1])
+        others = [i for i in succeeded if abs(float(results[i][1][-1]) - best_value) > 1e-6 * max(1.0, abs(best_value))]
+        if others:
+            solution.notes.append(
+                f"{len(others)} of {len(succeeded)} converged starts found a worse local optimum; the best is reported"
+            )
         if verify:
             trajectory = self.resimulate(solution)
             solution.trajectory = trajectory

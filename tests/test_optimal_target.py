@@ -153,3 +153,31 @@ def test_bounds_lower_above_upper_are_refused():
 def test_kick_phase_scenarios_are_sent_to_the_kick_force_problem():
     with pytest.raises(ParameterError, match="kick-force"):
         TargetProblem(NO_GROUND.replace(kick=Kick(duration=0.01)), (20.0, 0.0, 0.0))
+
+
+def test_allowed_backspin_lowers_the_least_speed_through_magnus_lift():
+    # The Magnus lift comes from the model's own FLIGHT rhs: allowing spin must find backspin (w_z > 0 lifts a
+    # ball flying along +x, since w x v points up) and need less speed; the exact re-simulation must agree.
+    plain = TargetProblem(NO_GROUND, (30.0, 0.0, 0.0)).solve()
+    spun = TargetProblem(NO_GROUND, (30.0, 0.0, 0.0), bounds=KickBounds(max_spin=60.0)).solve()
+    assert spun.feasible
+    assert spun.v0 < plain.v0 - 0.5
+    assert spun.spin[2] > 5.0
+    assert abs(spun.spin[0]) < 1e-3 and abs(spun.spin[1]) < 1e-3
+    assert not spun.notes or "no effect" not in " ".join(spun.notes)
+
+
+def test_headwind_from_the_model_needs_a_harder_kick():
+    calm = TargetProblem(NO_GROUND, (25.0, 0.0, 0.0)).solve()
+    windy_scenario = NO_GROUND.replace(air=Air(wind=(-6.0, 0.0, 0.0)))
+    windy = TargetProblem(windy_scenario, (25.0, 0.0, 0.0)).solve()
+    assert windy.feasible  # the re-simulation uses the same wind
+    assert windy.v0 > calm.v0 + 1.0
+
+
+def test_multi_start_reports_every_start_and_the_chosen_one():
+    solution = TargetProblem(NO_GROUND, (30.0, 0.0, 0.0), over=[(9.15, 3.0), (25.0, 1.0)]).solve(starts=(5.0, 35.0, 65.0))
+    assert [s["theta_guess"] for s in solution.starts] == [5.0, 35.0, 65.0]
+    best = min(s["objective"] for s in solution.starts if s["status"] == "Solve_Succeeded")
+    assert solution.starts[solution.chosen_start]["objective"] == best
+    assert solution.objective_value == pytest.approx(best)
