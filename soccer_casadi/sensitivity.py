@@ -427,7 +427,7 @@ class SensitivityAnalysis:
 
     Examples
     --------
-    >>> from soccer_casadi.params import Air, Ground, Scenario
+    >>> from soccer_casadi.params import Air, Scenario
     >>> analysis = SensitivityAnalysis(Scenario(air=Air(drag="paper")), ["v0", "theta"], ["landing.x"])
     >>> result = analysis.run()
     >>> result.jacobian.shape
@@ -462,9 +462,11 @@ class SensitivityAnalysis:
         self._start = x0[0:3]
         self.segments = nominal_segments(self.model, self.trajectory, p)
         self._check_available(self.requests)
-        self._plane_segments = {
-            r.name: self._plane_crossing(self.trajectory, r) for r in self.requests if r.kind == "plane"
-        }
+        self._plane_segments = {}
+        for request in self.requests:
+            if request.kind == "plane":
+                t_cross = self._plane_crossing(self.trajectory, request)[0]
+                self._plane_segments[request.name] = (self._segment_at(t_cross), t_cross)
 
     # -- numeric side ----------------------------------------------------------
     def simulate(self, u: Sequence[float]) -> Trajectory:
@@ -498,57 +500,63 @@ class SensitivityAnalysis:
                     f"its events are: {', '.join(kinds) or 'none'}"
                 )
 
-    def _plane_crossing(self, trajectory: Trajectory, request: OutputRequest):
-        """(segment index, time) of the first crossing of the plane, or None."""
+    def _plane_crossing(self, trajectory: Trajectory, request: OutputRequest) -> tuple[float, np.ndarray] | None:
+        """Time (s) and state of the first crossing of the plane, or None.
+
+        Bracketed between the trajectory's samples, then located on an
+        integration from the sample before it.
+        """
         axis = "xyz".index(request.axis)
         offset = trajectory.state[:, axis] - request.level
         sign_change = np.nonzero((offset[:-1] < 0) != (offset[1:] < 0))[0]
         if sign_change.size == 0:
             return None
         i = int(sign_change[0])
-        phase = Phase(int(trajectory.phase[i]))
         t0, x0 = float(trajectory.t[i]), trajectory.state[i]
         p = np.asarray([trajectory.parameters[n] for n in self.model.layout.names])
-        advance = self._advance[phase]
+        advance = self._advance[Phase(int(trajectory.phase[i]))]
 
         def offset_at(tau: float) -> tuple[float, float]:
-            x = np.asarray(advance(x0, p, t0, tau), float).reshape(-1) if tau > 0 else x0
+            x = _advance_numeric(advance, x0, p, t0, tau)
             return x[axis] - request.level, x[3 + axis]
 
         tau = _bracketed_root(offset_at, 0.0, float(trajectory.t[i + 1]) - t0)
-        t_cross = t0 + tau
-        for k, seg in enumerate(self.segments):
-            if seg.start <= t_cross <= seg.end:
-                return k, t_cross
-        return None
+        return t0 + tau, _advance_numeric(advance, x0, p, t0, tau)
 
-    def outputs_of(self, trajectory: Trajectory, requests: Sequence[OutputRequest] | None = None) -> np.ndarray:
-        """Output values read from a (re-)simulated trajectory, for finite differences."""
-        requests = self.requests if requests is None else requests
+    def _segment_at(self, t: float) -> int:
+        """Index of the nominal segment that contains time ``t``."""
+        for k, seg in enumerate(self.segments):
+            if seg.start <= t <= seg.end:
+                return k
+        raise ParameterError(f"t = {t:.6g} s lies outside the simulated kick")
+
+    def outputs_of(self, trajectory: Trajectory) -> np.ndarray:
+        """Output values read from a (re-)simulated trajectory, for finite differences.
+
+        Raises
+        ------
+        ParameterError
+            If the trajectory's events differ in kind or order from the nominal
+            ones (the perturbation changed the phase sequence), or it misses a plane.
+        """
+        kinds = [s.kind for s in self.segments if s.guard is not None]
+        if [e.kind for e in trajectory.events] != kinds:
+            raise ParameterError(
+                "the perturbed kick has a different event sequence than the nominal one; "
+                "finite differences across it are meaningless (use a smaller step)"
+            )
         values = []
-        for request in requests:
+        for request in self.requests:
             if request.kind == "plane":
                 found = self._plane_crossing(trajectory, request)
                 if found is None:
                     raise ParameterError(f"{request.name}: the perturbed kick does not cross the plane")
-                t = found[1]
-                x = self._state_at(trajectory, t)
+                t, x = found
             else:
-                events = trajectory.events_of(request.kind)
-                if len(events) < request.occurrence:
-                    raise ParameterError(f"{request.name}: the perturbed kick changed its event sequence")
-                e = events[request.occurrence - 1]
+                e = trajectory.events_of(request.kind)[request.occurrence - 1]
                 t, x = e.t, np.concatenate([e.position, e.velocity, e.spin])
             values.append(_field(request.field, t, x, self._start))
         return np.array(values)
-
-    def _state_at(self, trajectory: Trajectory, t: float) -> np.ndarray:
-        i = int(np.searchsorted(trajectory.t, t, side="right")) - 1
-        phase = Phase(int(trajectory.phase[i]))
-        p = np.asarray([trajectory.parameters[n] for n in self.model.layout.names])
-        h = t - float(trajectory.t[i])
-        x0 = trajectory.state[i]
-        return np.asarray(self._advance[phase](x0, p, trajectory.t[i], h), float).reshape(-1) if h > 0 else x0
 
     # -- the symbolic graph ------------------------------------------------------
     def _expansion_points(self) -> tuple[list[float], dict[str, float]]:

@@ -18,12 +18,14 @@ Tolerances
 
 from __future__ import annotations
 
+import doctest
 import json
 
 import numpy as np
 import pytest
 
 from soccer_casadi import config
+from soccer_casadi import sensitivity, symbolic
 from soccer_casadi.cli import main
 from soccer_casadi.components import Phase
 from soccer_casadi.hybrid import HybridModel
@@ -132,7 +134,8 @@ def test_flight_with_spin_and_wind_matches_central_differences():
     analysis = SensitivityAnalysis(
         scenario,
         ["v0", "theta", "beta", "spin_y", "spin_z", "mass", "cd", "wind_x", "wind_z"],
-        ["apex.t", "apex.y", "landing.t", "landing.x", "landing.z", "landing.range", "plane_x=15.y", "plane_x=15.t"],
+        ["apex.t", "apex.y", "landing.t", "landing.x", "landing.z", "landing.range", "plane_x=15.y", "plane_x=15.t",
+         "plane_z=-1.x"],
     )
     result = analysis.run()
     assert abs(result.entry("landing.z", "spin_y")) > 1e-2  # the Magnus force is in play
@@ -302,3 +305,9 @@ def test_cli_bad_requests_exit_2_with_one_line(capsys, extra, message):
     assert main(["sensitivity", "--drag", "paper", "--ground", "none", "--json", *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0] and err[0].startswith("soccer sensitivity: error:")
+
+
+def test_docstring_examples_run():
+    for module in (symbolic, sensitivity):
+        failed, attempted = doctest.testmod(module)
+        assert attempted > 0 and failed == 0, module.__name__
