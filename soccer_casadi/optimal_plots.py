@@ -77,7 +77,7 @@ def freekick_figure(problem: "FreeKickProblem", solution: "KickSolution", path: 
     front.set_ylabel("height above the ground (m)")
     front.set_aspect("equal", adjustable="datalim")
     front.set_title("seen from behind the ball")
-    front.legend(loc="upper left", fontsize=8)
+    front.legend(loc="best", fontsize=8)
     kick = solution.kick_dict()
     fig.suptitle(
         f"free kick: v0 = {kick['v0']:.2f} m/s, theta = {kick['theta']:.2f} deg, beta = {kick['beta']:.2f} deg, "

@@ -72,3 +72,14 @@ def test_too_high_wall_close_to_the_goal_is_infeasible():
 def test_bad_free_kicks_raise_one_line_errors(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         FreeKickProblem(SCENARIO, **kwargs)
+
+
+def test_sidespin_bends_the_ball_round_a_wall_that_blocks_every_straight_path():
+    # A 5 m wide, 2.6 m high wall at 9.15 m: no straight flight passes beside it and dips under the bar at 20 m,
+    # so without spin the route is infeasible; with the spin free the model's Magnus lift curls the ball round it.
+    setup = dict(wall_width=5.0, wall_height=2.6, objective="time", route="right")
+    straight = FreeKickProblem(SCENARIO, bounds=NO_SPIN, **setup).solve(starts=(22.0,))
+    curled = FreeKickProblem(SCENARIO, **setup).solve(starts=(22.0,))
+    assert not straight.feasible
+    assert curled.feasible, curled.verified
+    assert abs(curled.spin[1]) > 5.0  # sidespin about the vertical axis does the bending
