@@ -2,8 +2,9 @@
 
 Prints the median wall time of ``Simulator.run`` for one kick from the foot to rest
 on grass, with every mechanism on, and the ratio against the same kick with Magnus
-lift, spin decay and the drag crisis switched off (quadratic drag, Cd = 0.25).
-Both baselines are measured here, now, on this machine.
+lift, spin decay and the drag crisis switched off (quadratic drag, Cd = 0.25); both
+carry ground friction. The two are run alternately in this process, so the ratio
+holds even on a loaded machine.
 
     python3 bench/physics.py [--repeats N]
 """
@@ -22,26 +23,34 @@ from soccer_casadi.simulate import Simulator
 KICK = Kick(v0=25.0, theta_deg=20.0, beta_deg=5.0, spin=(0.0, 60.0, -20.0))
 
 
-def _median_run_time(air: Air, repeats: int) -> tuple[float, int]:
+def _simulator(air: Air) -> Simulator:
     scenario = Scenario(air=air, ground=load_ground("grass"), kick=KICK, settings=Settings(t_end=30.0))
-    simulator = Simulator(HybridModel(scenario))
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        trajectory = simulator.run()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), len(trajectory.events)
+    return Simulator(HybridModel(scenario))
+
+
+def _timed_run(simulator: Simulator) -> tuple[float, int]:
+    start = time.perf_counter()
+    trajectory = simulator.run()
+    return time.perf_counter() - start, len(trajectory.events)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    plain_time, plain_events = _median_run_time(Air(lift="none", spin_decay=0.0), args.repeats)
-    full_time, full_events = _median_run_time(Air(drag="crisis", lift="table"), args.repeats)
-    print(f"plain   (quadratic drag, no lift, no spin decay): {plain_time * 1e3:8.1f} ms  {plain_events} events")
-    print(f"full    (crisis drag, Magnus table, spin decay):  {full_time * 1e3:8.1f} ms  {full_events} events")
-    print(f"ratio full / plain: {full_time / plain_time:.2f}")
+    plain = _simulator(Air(lift="none", spin_decay=0.0))
+    full = _simulator(Air(drag="crisis", lift="table"))
+    plain_times, full_times, ratios = [], [], []
+    # Alternate the two so that load from other processes hits both alike.
+    for _ in range(args.repeats):
+        t_plain, plain_events = _timed_run(plain)
+        t_full, full_events = _timed_run(full)
+        plain_times.append(t_plain)
+        full_times.append(t_full)
+        ratios.append(t_full / t_plain)
+    print(f"plain   (quadratic drag, no lift, no spin decay): {statistics.median(plain_times) * 1e3:8.1f} ms  {plain_events} events")
+    print(f"full    (crisis drag, Magnus table, spin decay):  {statistics.median(full_times) * 1e3:8.1f} ms  {full_events} events")
+    print(f"ratio full / plain, median of {args.repeats} alternating pairs: {statistics.median(ratios):.2f}")
 
 
 if __name__ == "__main__":

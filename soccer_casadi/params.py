@@ -293,6 +293,10 @@ class Ground:
     grip_speed : float
         A skidding ball whose contact-point slip speed falls below this (m/s)
         grips: it rolls without slipping from then on.
+    pivot_friction : float
+        Scale (-) of the contact patch's moment against spin about the vertical,
+        (3 pi/16) mu N a (see :mod:`soccer_casadi.ground`); 1 is full Coulomb
+        slip over a Hertzian patch, 0 switches it off.
     source : str
         Where the numbers come from.
     """
@@ -305,6 +309,7 @@ class Ground:
     settle_speed: float = 0.05
     stop_speed: float = 1e-3
     grip_speed: float = 0.01
+    pivot_friction: float = 1.0
     source: str = ""
 
     def __post_init__(self) -> None:
@@ -312,7 +317,7 @@ class Ground:
             raise ParameterError(f"ground.name must be a non-empty string, got {self.name!r}")
         for attr in ("stiffness", "settle_speed", "stop_speed", "grip_speed"):
             object.__setattr__(self, attr, _check_positive("ground", attr, getattr(self, attr)))
-        for attr in ("damping", "rolling_resistance", "friction"):
+        for attr in ("damping", "rolling_resistance", "friction", "pivot_friction"):
             object.__setattr__(self, attr, _check_nonnegative("ground", attr, getattr(self, attr)))
 
     @property

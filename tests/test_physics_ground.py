@@ -87,3 +87,36 @@ def test_negative_friction_is_rejected():
         Ground(name="x", friction=-0.1)
     with pytest.raises(ParameterError, match="grip_speed"):
         Ground(name="x", grip_speed=0.0)
+
+
+def _rolling_with_sidespin(pivot_friction: float, spin_y: float = 20.0):
+    ground = Ground(name="turf", stiffness=29000.0, damping=32.2, rolling_resistance=0.13, friction=0.6,
+                    pivot_friction=pivot_friction)
+    kick = Kick(v0=3.0, theta_deg=0.0, beta_deg=0.0, spin=(0.0, spin_y, -3.0 / BALL.radius))
+    return _simulate(kick, ground=ground, t_end=1.0)
+
+
+def test_the_contact_patch_brakes_spin_about_the_vertical_as_hertz_says():
+    """Rolling without air: N = m g, patch a = sqrt(2 r N / k), moment (3 pi / 16) mu N a, so w_y falls linearly."""
+    model, trajectory = _rolling_with_sidespin(1.0)
+    assert trajectory.phase[0] == Phase.ROLL
+    weight = BALL.mass * 9.80665
+    patch = np.sqrt(BALL.diameter * weight / TURF.stiffness + 1e-4**2)
+    moment = 3 * np.pi / 16 * TURF.friction * weight * patch
+    inertia = BALL.inertia_factor * BALL.mass * BALL.radius**2
+    expected = 20.0 - moment / inertia * trajectory.t
+    np.testing.assert_allclose(trajectory.spin[:, 1], expected, rtol=1e-4)
+    assert trajectory.spin[-1, 1] < 19.0
+
+
+def test_pivot_friction_zero_keeps_the_vertical_spin():
+    _, trajectory = _rolling_with_sidespin(0.0)
+    np.testing.assert_allclose(trajectory.spin[:, 1], 20.0, rtol=1e-9)
+
+
+def test_a_bounce_brakes_sidespin():
+    kick = Kick(v0=12.0, theta_deg=-40.0, beta_deg=0.0, spin=(0.0, 80.0, 0.0))
+    _, trajectory = _simulate(kick, t_end=0.1)
+    assert trajectory.phase[0] == Phase.CONTACT  # starts at the ground, moving down
+    liftoff = trajectory.events_of("liftoff")[0]
+    assert liftoff.spin[1] < 80.0 - 5.0
