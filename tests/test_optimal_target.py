@@ -181,3 +181,23 @@ def test_multi_start_reports_every_start_and_the_chosen_one():
     best = min(s["objective"] for s in solution.starts if s["status"] == "Solve_Succeeded")
     assert solution.starts[solution.chosen_start]["objective"] == best
     assert solution.objective_value == pytest.approx(best)
+
+
+def test_expanded_and_unexpanded_solvers_agree():
+    # Same NLP, two evaluation back ends (SX scalar expressions vs MX graph): the optima must coincide.
+    problem = TargetProblem(NO_GROUND, (20.0, 0.0, -5.0), over=[(9.15, 2.0)])
+    sx = problem.solve(method=MultipleShooting(expand=True), starts=(35.0,), verify=False)
+    mx = problem.solve(method=MultipleShooting(expand=False), starts=(35.0,), verify=False)
+    assert mx.v0 == pytest.approx(sx.v0, rel=1e-9)
+    assert mx.theta_deg == pytest.approx(sx.theta_deg, abs=1e-6)
+    assert np.allclose(mx.durations, sx.durations, rtol=1e-8)
+
+
+def test_warm_start_from_a_neighbouring_solution_converges_to_the_same_optimum():
+    first = TargetProblem(NO_GROUND, (20.0, 0.0, -5.0), over=[(9.15, 2.0)]).solve(starts=(35.0,))
+    moved = TargetProblem(NO_GROUND, (20.0, 0.0, -5.2), over=[(9.15, 2.0)])
+    warm = moved.solve(warm_start=first)
+    cold = moved.solve(starts=(35.0,))
+    assert warm.feasible
+    assert warm.v0 == pytest.approx(cold.v0, rel=1e-8)
+    assert warm.solver.iterations < cold.solver.iterations
