@@ -127,6 +127,10 @@ class BatchResult:
     samples, sample_phase : numpy.ndarray or None
         (N, G, 9) states and (N, G) phase codes on the grid; NaN and -1 after
         the simulation ended (stop or rest).
+    plane_t, plane_position : numpy.ndarray or None
+        (N, P) and (N, P, 3): when and where the ball centre first crossed
+        each vertical plane asked for (s, m), going along the plane's normal;
+        NaN if it never did. ``None`` if no planes were asked for.
     """
 
     landing_t: np.ndarray
@@ -144,6 +148,8 @@ class BatchResult:
     sample_t: np.ndarray | None = None
     samples: np.ndarray | None = field(default=None, repr=False)
     sample_phase: np.ndarray | None = field(default=None, repr=False)
+    plane_t: np.ndarray | None = None
+    plane_position: np.ndarray | None = field(default=None, repr=False)
 
     def __len__(self) -> int:
         return len(self.landing_t)
@@ -213,6 +219,27 @@ def _as_column(name: str, value, n: int) -> np.ndarray:
     return array
 
 
+def plane_table(planes, n: int) -> np.ndarray:
+    """(N, P, 3) unit-normal planes (n_x, n_z, d) from (P, 3) or (N, P, 3) numbers.
+
+    A plane is the vertical plane n_x x + n_z z = d (m); its horizontal normal
+    (n_x, n_z) is scaled to unit length (and d with it), so d is the plane's
+    signed distance from the origin along the normal. A kick crosses it going
+    from n.x < d to n.x >= d.
+    """
+    array = np.asarray(planes, dtype=float)
+    if array.ndim == 2:
+        array = np.broadcast_to(array, (n,) + array.shape)
+    if array.ndim != 3 or array.shape[0] != n or array.shape[2] != 3:
+        raise ParameterError(f"planes must be (P, 3) or ({n}, P, 3) numbers (n_x, n_z, d), got shape {array.shape}")
+    if not np.all(np.isfinite(array)):
+        raise ParameterError("planes must be finite numbers")
+    norm = np.hypot(array[..., 0], array[..., 1])
+    if np.any(norm == 0):
+        raise ParameterError("a plane's normal (n_x, n_z) must not be (0, 0)")
+    return np.ascontiguousarray(array / norm[..., None])
+
+
 def _as_rows(name: str, value, n: int, unit: str) -> np.ndarray:
     array = np.asarray(value, dtype=float)
     if array.shape == (3,):
@@ -275,6 +302,7 @@ class BatchKernel:
         t_end: float | None = None,
         dt: float | None = None,
         threads: int | None = None,
+        planes=None,
     ) -> BatchResult:
         """Simulate N kicks from their initial states.
 
@@ -292,6 +320,9 @@ class BatchKernel:
             If given, also return the states on the grid 0, dt, 2 dt, ... (s).
         threads : int, optional
             OpenMP threads; defaults to every core.
+        planes : array_like, optional
+            (P, 3) or (N, P, 3) vertical planes (n_x, n_z, d) whose first
+            crossings to record (:func:`plane_table`).
 
         Returns
         -------
@@ -327,6 +358,9 @@ class BatchKernel:
         status = np.empty(n, dtype=np.int32)
         samples = np.full((n, n_grid, NX), np.nan) if n_grid else None
         sample_phase = np.full((n, n_grid), -1, dtype=np.int32) if n_grid else None
+        plane_rows = plane_table(planes, n) if planes is not None else np.zeros((n, 0, 3))
+        n_planes = plane_rows.shape[1]
+        crossings = np.empty((n, n_planes, 4))
         dbl, i32 = ctypes.c_double, ctypes.c_int
         self._function(
             ctypes.c_long(n), _pointer(x0, dbl), _pointer(phase0, i32), _pointer(p, dbl),
@@ -335,6 +369,7 @@ class BatchKernel:
             _pointer(landing, dbl), _pointer(apex, dbl), _pointer(rest, dbl), _pointer(counts, i32),
             _pointer(final, dbl), _pointer(final_phase, i32), _pointer(status, i32),
             _pointer(samples, dbl), _pointer(sample_phase, i32),
+            i32(n_planes), _pointer(plane_rows, dbl), ctypes.c_long(3 * n_planes), _pointer(crossings, dbl),
         )
         has_ground = self.model.has_ground
         return BatchResult(
@@ -345,6 +380,8 @@ class BatchKernel:
             event_counts=counts, final_t=final[:, 0], final_state=final[:, 1:], final_phase=final_phase,
             status=status, sample_t=np.arange(n_grid) * dt if n_grid else None,
             samples=samples, sample_phase=sample_phase,
+            plane_t=crossings[:, :, 0] if planes is not None else None,
+            plane_position=crossings[:, :, 1:4] if planes is not None else None,
         )
 
     def initial_phases(self, x0: np.ndarray) -> np.ndarray:
@@ -378,6 +415,7 @@ def simulate_batch(
     dt: float | None = None,
     steps: StepSizes | None = None,
     threads: int | None = None,
+    planes=None,
 ) -> BatchResult:
     """Simulate N kicks with the compiled kernel.
 
@@ -407,6 +445,10 @@ def simulate_batch(
         Runge-Kutta steps per phase.
     threads : int, optional
         OpenMP threads (default: all cores).
+    planes : array_like, optional
+        (P, 3) or (N, P, 3) vertical planes (n_x, n_z, d), n_x x + n_z z = d
+        (m), whose first crossings to record as ``plane_t`` and
+        ``plane_position`` (:func:`plane_table`).
 
     Returns
     -------
@@ -438,4 +480,4 @@ def simulate_batch(
     omega = _as_rows("spin", kick.spin if spin is None else spin, n, "rad/s")
     x0 = np.concatenate([start, launch_velocities(v0, theta, beta), omega], axis=1)
     p = kernel.parameter_matrix(n, parameters)
-    return kernel.run(x0, p, t_end=scenario.settings.t_end, dt=dt, threads=threads)
+    return kernel.run(x0, p, t_end=scenario.settings.t_end, dt=dt, threads=threads, planes=planes)

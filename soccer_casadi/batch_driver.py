@@ -21,10 +21,21 @@ at once, one OpenMP thread per share of the kicks:
 * brackets closed by safeguarded Newton iteration on the guard of the
   Runge-Kutta step of variable length, to 1e-10 s, started from the root of
   the cubic Hermite interpolant of the guard's end values and rates;
-* a switch into ROLL from another phase counts as a ``rolling`` event.
+* a switch into ROLL from another phase counts as a ``rolling`` event;
+* in the dense phases (``sc_dense``, FLIGHT) a step's events are located
+  without re-integrating, on its quintic Hermite interpolant (the state, its
+  first and second derivatives at both ends from ``sc_jet``), by safeguarded
+  Newton iteration on the guard's own quintic to 1e-10 s; a passive guard
+  (``sc_passive``: the apex) is recorded there and the step goes on, so only
+  switching events end a step;
+* plane crossings: for each of P vertical planes n_x x + n_z z = d given per
+  kick, the first time the ball centre goes from n.x < d to n.x >= d, and
+  where, located on the same quintic interpolant of the step (a step that
+  crosses a plane and comes back is not seen).
 
-The dispatch functions ``sc_advance``, ``sc_guards``, ``sc_reset`` and the
-tables ``sc_ng``, ``sc_kind``, ``sc_switching`` come from
+The dispatch functions ``sc_advance``, ``sc_guards``, ``sc_jet``, ``sc_reset``
+and the tables ``sc_ng``, ``sc_kind``, ``sc_switching``, ``sc_passive``,
+``sc_dense`` come from
 :mod:`soccer_casadi.batch_codegen`.
 """
 
@@ -106,31 +117,40 @@ static double sc_hermite_root(double ga, double ra, double gb, double rb, double
   return s;
 }
 
+/* one safeguarded Newton step for a root in the bracket a < b, g(a) > 0 >= g(b),
+   from the value v and derivative d of g at the iterate s: updates the bracket
+   and moves s to the next iterate, nudged a quarter tolerance past the root so
+   that it lands on the fired side. Returns 1 once s is on the fired side with
+   the root within tol of it, or the bracket is narrower than tol. */
+static int sc_newton(double v, double d, double tol, double* a, double* b, double* s) {
+  if (v > 0.0) {
+    *a = *s;
+  } else {
+    *b = *s;
+    if (d < 0 && v >= d * tol) return 1;
+  }
+  if (*b - *a <= tol) return 1;
+  if (d < 0) {
+    double step = -v / d;
+    *s += step + copysign(0.25 * tol, step != 0 ? step : 1.0);
+  } else {
+    *s = 0.5 * (*a + *b);
+  }
+  if (!(*a < *s && *s < *b)) *s = 0.5 * (*a + *b);
+  return 0;
+}
+
 /* close g(a) > 0 >= g(b) from the end values; returns tau, state at tau in xb
-   (xb holds the state at b on entry). Newton steps are nudged a quarter
-   tolerance past the root so that the iterate lands on the fired side; it
-   stops there once the Newton step to the root is within the tolerance. */
+   (xb holds the state at b on entry) */
 static double sc_guard_root(const sc_span* s, int j, double a, double ga, double ra,
                             double b, double gb, double rb, double* xb) {
   double x[SC_NX], g, r;
   double tau = a + (b - a) * sc_hermite_root(ga, ra, gb, rb, b - a);
+  if (!(a < tau && tau < b)) tau = 0.5 * (a + b);
   for (int it = 0; it < SC_MAX_ITER; ++it) {
-    if (!(a < tau && tau < b)) tau = 0.5 * (a + b);
     sc_at(s, j, tau, x, &g, &r);
-    if (g > 0.0) {
-      a = tau;
-    } else {
-      b = tau;
-      memcpy(xb, x, sizeof(x));
-      if (r < 0 && g >= r * SC_EVENT_TOL) break; /* fired side, root within tolerance */
-    }
-    if (b - a <= SC_EVENT_TOL) break;
-    if (r < 0) {
-      double step = -g / r;
-      tau = tau + step + copysign(0.25 * SC_EVENT_TOL, step != 0 ? step : 1.0);
-    } else {
-      tau = 0.5 * (a + b);
-    }
+    if (g <= 0.0) memcpy(xb, x, sizeof(x));
+    if (sc_newton(g, r, SC_EVENT_TOL, &a, &b, &tau)) break;
   }
   return b;
 }
@@ -181,6 +201,95 @@ static int sc_first_crossing(const sc_span* s, int ng, const double* g0, const d
   return best;
 }
 
+
+/* ---- dense output: quintic Hermite interpolant of a step ---- */
+
+/* jet at one end of a step: state derivatives and guard value, rate, second rate */
+typedef struct {
+  double f[SC_NX], fd[SC_NX], g[SC_MAXG + 1], r[SC_MAXG + 1], q[SC_MAXG + 1];
+} sc_jetv;
+
+/* monomial coefficients in s = tau / h of the quintic with values y, first
+   derivatives d (= h dy/dt) and second derivatives e (= h^2 d2y/dt2) at s = 0, 1 */
+static void sc_quintic(double y0, double d0, double e0, double y1, double d1, double e1, double* c) {
+  double dy = y1 - y0;
+  c[0] = y0;
+  c[1] = d0;
+  c[2] = 0.5 * e0;
+  c[3] = 10 * dy - 6 * d0 - 4 * d1 - 1.5 * e0 + 0.5 * e1;
+  c[4] = -15 * dy + 8 * d0 + 7 * d1 + 1.5 * e0 - e1;
+  c[5] = 6 * dy - 3 * d0 - 3 * d1 - 0.5 * e0 + 0.5 * e1;
+}
+
+static double sc_poly(const double* c, double s) {
+  return c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
+}
+
+static double sc_dpoly(const double* c, double s) {
+  return c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])));
+}
+
+static double sc_ddpoly(const double* c, double s) {
+  return 2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]));
+}
+
+/* the quintic of guard j over a step of length h */
+static void sc_guard_quintic(const sc_jetv* a, const sc_jetv* b, int j, double h, double* c) {
+  sc_quintic(a->g[j], h * a->r[j], h * h * a->q[j], b->g[j], h * b->r[j], h * h * b->q[j], c);
+}
+
+/* state at s in [0, 1] of the step x0 -> x1 of length h */
+static void sc_dense_state(const double* x0, const sc_jetv* a, const double* x1, const sc_jetv* b,
+                           double h, double s, double* x) {
+  double c[6];
+  for (int i = 0; i < SC_NX; ++i) {
+    sc_quintic(x0[i], h * a->f[i], h * h * a->fd[i], x1[i], h * b->f[i], h * h * b->fd[i], c);
+    x[i] = sc_poly(c, s);
+  }
+}
+
+/* root of P on [a, b] with P(a) > 0 >= P(b), to tol, on the fired side (P <= 0) */
+static double sc_poly_root(const double* c, double a, double b, double tol) {
+  double pa = sc_poly(c, a), pb = sc_poly(c, b);
+  double s = (pa != pb) ? a + pa * (b - a) / (pa - pb) : 0.5 * (a + b);
+  if (!(a < s && s < b)) s = 0.5 * (a + b);
+  for (int it = 0; it < SC_MAX_ITER; ++it) {
+    if (sc_newton(sc_poly(c, s), sc_dpoly(c, s), tol, &a, &b, &s)) break;
+  }
+  return b;
+}
+
+/* the s in (0, 1) where P' changes sign (P'(0) and P'(1) of opposite signs) */
+static double sc_poly_extremum(const double* c) {
+  double a = 0.0, b = 1.0, s = 0.5;
+  int rising = sc_dpoly(c, 1.0) > 0.0;
+  for (int it = 0; it < SC_MAX_ITER && b - a > 1e-13; ++it) {
+    double d = sc_dpoly(c, s), dd = sc_ddpoly(c, s);
+    if (d == 0.0) break;
+    if ((d > 0.0) == rising) b = s; else a = s;
+    double next = (dd != 0.0) ? s - d / dd : 0.5 * (a + b);
+    s = (a < next && next < b) ? next : 0.5 * (a + b);
+  }
+  return s;
+}
+
+/* bracket [a, b] in [0, 1] of the first crossing of a guard on its quintic
+   (the rules of sc_first_crossing); returns 0 if the step has none */
+static int sc_dense_bracket(const double* c, int armed, double* a, double* b) {
+  double g1 = sc_poly(c, 1.0), r0 = c[1], r1 = sc_dpoly(c, 1.0);
+  if (armed) {
+    if (g1 <= 0.0) { *a = 0.0; *b = 1.0; return 1; }
+    if (r0 < 0.0 && r1 > 0.0) {
+      double m = sc_poly_extremum(c);
+      if (sc_poly(c, m) <= 0.0) { *a = 0.0; *b = m; return 1; }
+    }
+  } else if (g1 <= 0.0 && r0 > 0.0 && r1 < 0.0) {
+    double m = sc_poly_extremum(c);
+    if (sc_poly(c, m) > 0.0) { *a = m; *b = 1.0; return 1; }
+  }
+  return 0;
+}
+
 typedef struct {
   double* landing;   /* t, x, y, z */
   double* apex;      /* t, x, y, z */
@@ -191,6 +300,9 @@ typedef struct {
   int* status;
   double* samples;   /* n_grid x 9 or NULL */
   int* sample_phase; /* n_grid or NULL */
+  const double* planes; /* n_planes x (n_x, n_z, d) */
+  double* crossings; /* n_planes x (t, x, y, z) */
+  int n_planes;
 } sc_out;
 
 static void sc_record(double* slot, double t, const double* x) {
@@ -204,13 +316,110 @@ static void sc_sample(sc_out* o, int n_grid, int k, const double* x, int phase) 
   o->sample_phase[k] = phase;
 }
 
+static void sc_count(sc_out* o, int kind, double t, const double* x) {
+  o->counts[kind] += 1;
+  if (kind == SC_KIND_TOUCHDOWN) sc_record(o->landing, t, x);
+  else if (kind == SC_KIND_APEX) sc_record(o->apex, t, x);
+  else if (kind == SC_KIND_REST) sc_record(o->rest, t, x);
+}
+
+/* whether guard j may cross in a step with these end values (the rules of sc_first_crossing) */
+static int sc_may_cross(double g0, double r0, double g1, double r1, int armed) {
+  if (armed) return g1 <= 0.0 || (r0 < 0.0 && r1 > 0.0);
+  return g1 <= 0.0 && r0 > 0.0 && r1 < 0.0;
+}
+
+typedef struct {
+  int phase;
+  double t, h;
+  const double *x0, *x1, *p;
+  sc_jetv *j0, *j1;
+  int *have0, *have1;
+  double* w;
+} sc_dense_span;
+
+static void sc_need_jets(const sc_dense_span* d) {
+  if (!*d->have0) { sc_jet(d->phase, d->t, d->x0, d->p, d->j0->f, d->j0->fd, d->j0->g, d->j0->r, d->j0->q, d->w); *d->have0 = 1; }
+  if (!*d->have1) { sc_jet(d->phase, d->t + d->h, d->x1, d->p, d->j1->f, d->j1->fd, d->j1->g, d->j1->r, d->j1->q, d->w); *d->have1 = 1; }
+}
+
+/* events of a step in a dense phase. Returns the switching guard that ends the
+   step, or -1; *s_end is the fraction of the step taken and xe the state there.
+   Passive guards that cross before it are counted (*n_passive) and disarmed. */
+static int sc_dense_events(const sc_dense_span* d, int ng, const double* g0, const double* r0,
+                           const double* g1, const double* r1, unsigned* disarmed, sc_out* o,
+                           int* n_passive, double* s_end, double* xe) {
+  int cand = 0;
+  for (int j = 0; j < ng; ++j) {
+    int armed = g0[j] > 0.0 && !((*disarmed >> j) & 1u);
+    if (sc_may_cross(g0[j], r0[j], g1[j], r1[j], armed)) cand |= 1 << j;
+  }
+  *s_end = 1.0;
+  *n_passive = 0;
+  if (!cand) return -1;
+  sc_need_jets(d);
+  double tol = SC_EVENT_TOL / d->h, s_at[SC_MAXG + 1], c[6], a, b;
+  int fire = -1;
+  for (int j = 0; j < ng; ++j) {
+    s_at[j] = -1.0;
+    if (!((cand >> j) & 1)) continue;
+    sc_guard_quintic(d->j0, d->j1, j, d->h, c);
+    int armed = g0[j] > 0.0 && !((*disarmed >> j) & 1u);
+    if (!sc_dense_bracket(c, armed, &a, &b)) continue;
+    s_at[j] = sc_poly_root(c, a, b, tol);
+    if (!sc_passive[d->phase][j] && (fire < 0 || s_at[j] < *s_end)) { fire = j; *s_end = s_at[j]; }
+  }
+  double x[SC_NX];
+  for (int j = 0; j < ng; ++j) {
+    if (s_at[j] < 0.0 || !sc_passive[d->phase][j] || (fire >= 0 && s_at[j] >= *s_end)) continue;
+    sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, s_at[j], x);
+    sc_count(o, sc_kind[d->phase][j], d->t + s_at[j] * d->h, x);
+    *disarmed |= 1u << j;
+    *n_passive += 1;
+  }
+  if (fire >= 0) sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, *s_end, xe);
+  return fire;
+}
+
+/* first crossings of the planes on a segment (t, x) -> (t + h, xb) of one phase */
+static void sc_planes(sc_out* o, int phase, double t, const double* x, double h, const double* xb,
+                      const double* p, double* w) {
+  sc_jetv ja, jb;
+  int have = 0;
+  for (int k = 0; k < o->n_planes; ++k) {
+    double* slot = o->crossings + 4 * k;
+    if (slot[0] == slot[0]) continue;
+    const double* pl = o->planes + 3 * k;
+    double qa = pl[0] * x[0] + pl[1] * x[2] - pl[2], qb = pl[0] * xb[0] + pl[1] * xb[2] - pl[2];
+    if (!(qa < 0.0 && qb >= 0.0)) continue;
+    if (!have) {
+      sc_jet(phase, t, x, p, ja.f, ja.fd, ja.g, ja.r, ja.q, w);
+      sc_jet(phase, t + h, xb, p, jb.f, jb.fd, jb.g, jb.r, jb.q, w);
+      have = 1;
+    }
+    double c[6], cz[6];
+    /* -q on the quintic of x and z: positive before the plane, <= 0 on or past it */
+    sc_quintic(x[0], h * ja.f[0], h * h * ja.fd[0], xb[0], h * jb.f[0], h * h * jb.fd[0], c);
+    sc_quintic(x[2], h * ja.f[2], h * h * ja.fd[2], xb[2], h * jb.f[2], h * h * jb.fd[2], cz);
+    for (int i = 0; i < 6; ++i) c[i] = -(pl[0] * c[i] + pl[1] * cz[i]);
+    c[0] += pl[2];
+    double s = h > 0.0 ? sc_poly_root(c, 0.0, 1.0, SC_EVENT_TOL / h) : 1.0;
+    double xs[SC_NX];
+    sc_dense_state(x, &ja, xb, &jb, h, s, xs);
+    slot[0] = t + s * h; slot[1] = xs[0]; slot[2] = xs[1]; slot[3] = xs[2];
+  }
+}
+
 static void sc_run_one(const double* x_init, int phase, const double* p, const double* h_max,
                        double t_end, double dt, int n_grid, int max_events, sc_out* o) {
   double w[SC_SZ_W];
   double x[SC_NX], x1[SC_NX], xe[SC_NX], xp[SC_NX];
   double g0[SC_MAXG + 1], r0[SC_MAXG + 1], g1[SC_MAXG + 1], r1[SC_MAXG + 1];
+  sc_jetv jets[2];
+  int have[2] = {0, 0}, cur = 0; /* jets[cur] belongs to the step start */
   double nan = NAN;
   for (int i = 0; i < 4; ++i) o->landing[i] = o->apex[i] = o->rest[i] = nan;
+  for (int i = 0; i < 4 * o->n_planes; ++i) o->crossings[i] = nan;
   memset(o->counts, 0, SC_NKINDS * sizeof(int));
   *o->status = SC_OK;
   memcpy(x, x_init, sizeof(x));
@@ -219,11 +428,12 @@ static void sc_run_one(const double* x_init, int phase, const double* p, const d
   unsigned disarmed = 0u;
   sc_sample(o, n_grid, 0, x, phase);
   while (t < t_end && phase != SC_PHASE_REST) {
-    int ng = sc_ng[phase];
+    int ng = sc_ng[phase], dense = sc_dense[phase];
     int fire = -1;
     double t_fire = t;
     if (fresh) {
       fresh = 0;
+      have[cur] = 0;
       sc_guards(phase, t, x, p, g0, r0, w);
       for (int j = 0; j < ng; ++j) {
         if (!((disarmed >> j) & 1u) && g0[j] <= 0.0 && r0[j] < 0.0) { fire = j; break; }
@@ -239,17 +449,29 @@ static void sc_run_one(const double* x_init, int phase, const double* p, const d
         if (next_grid < t_next) t_next = next_grid;
       }
       for (int j = 0; j < ng; ++j) {
+        if (dense && sc_passive[phase][j]) continue; /* located on the dense output, never stepped over */
         if (g0[j] > 0.0 && r0[j] < 0.0 && !((disarmed >> j) & 1u)) {
           double reach = t + SC_GUARD_REACH * g0[j] / -r0[j];
           if (reach < t_next) t_next = reach;
         }
       }
       if (t_end < t_next) t_next = t_end;
-      double h = t_next - t;
+      double h = t_next - t, s_end = 1.0;
       sc_advance(phase, t, x, p, h, x1, g1, r1, w);
-      sc_span span = {phase, t, x, p, w};
-      double tau = 0.0;
-      fire = sc_first_crossing(&span, ng, g0, r0, x1, g1, r1, disarmed, h, &tau, xe);
+      have[1 - cur] = 0;
+      if (dense) {
+        sc_dense_span span = {phase, t, h, x, x1, p, &jets[cur], &jets[1 - cur], &have[cur], &have[1 - cur], w};
+        int n_passive = 0;
+        fire = sc_dense_events(&span, ng, g0, r0, g1, r1, &disarmed, o, &n_passive, &s_end, xe);
+        n_events += n_passive;
+        if (n_events > max_events) { *o->status = SC_RUNAWAY; break; }
+      } else {
+        sc_span span = {phase, t, x, p, w};
+        double tau = 0.0;
+        fire = sc_first_crossing(&span, ng, g0, r0, x1, g1, r1, disarmed, h, &tau, xe);
+        if (fire >= 0) s_end = tau / h;
+      }
+      if (o->n_planes) sc_planes(o, phase, t, x, s_end * h, fire >= 0 ? xe : x1, p, w);
       if (fire < 0) {
         int finite = 1;
         for (int i = 0; i < SC_NX; ++i) finite &= isfinite(x1[i]);
@@ -259,20 +481,18 @@ static void sc_run_one(const double* x_init, int phase, const double* p, const d
         memcpy(x, x1, sizeof(x));
         memcpy(g0, g1, sizeof(g1));
         memcpy(r0, r1, sizeof(r1));
+        cur = 1 - cur;
         if (dt > 0.0 && fabs(t - next_grid) <= 1e-12 * fmax(1.0, t)) {
           sc_sample(o, n_grid, grid_index, x, phase);
         }
         continue;
       }
-      t_fire = t + tau;
+      t_fire = t + s_end * h;
     }
     /* fire guard `fire` at t_fire with state xe */
     int code = sc_reset(phase, fire, t_fire, xe, p, xp, w);
     int kind = (code == SC_PHASE_ROLL && phase != SC_PHASE_ROLL) ? SC_KIND_ROLLING : sc_kind[phase][fire];
-    o->counts[kind] += 1;
-    if (kind == SC_KIND_TOUCHDOWN) sc_record(o->landing, t_fire, xe);
-    else if (kind == SC_KIND_APEX) sc_record(o->apex, t_fire, xe);
-    else if (kind == SC_KIND_REST) sc_record(o->rest, t_fire, xe);
+    sc_count(o, kind, t_fire, xe);
     t = t_fire;
     fresh = 1;
     if (++n_events > max_events) { *o->status = SC_RUNAWAY; memcpy(x, xe, sizeof(x)); break; }
@@ -291,7 +511,8 @@ CASADI_SYMBOL_EXPORT int sc_batch(long n, const double* x0, const int* phase0, c
                                   const double* h_max, double t_end, double dt, int n_grid, int max_events,
                                   int n_threads, double* landing, double* apex, double* rest, int* counts,
                                   double* final_state, int* final_phase, int* status,
-                                  double* samples, int* sample_phase) {
+                                  double* samples, int* sample_phase,
+                                  int n_planes, const double* planes, long plane_stride, double* crossings) {
 #ifdef _OPENMP
   if (n_threads > 0) omp_set_num_threads(n_threads);
   #pragma omp parallel for schedule(dynamic, 64)
@@ -300,7 +521,8 @@ CASADI_SYMBOL_EXPORT int sc_batch(long n, const double* x0, const int* phase0, c
     sc_out o = {landing + 4 * i, apex + 4 * i, rest + 4 * i, counts + SC_NKINDS * i,
                 final_state + (SC_NX + 1) * i, final_phase + i, status + i,
                 samples ? samples + (size_t) i * n_grid * SC_NX : 0,
-                sample_phase ? sample_phase + (size_t) i * n_grid : 0};
+                sample_phase ? sample_phase + (size_t) i * n_grid : 0,
+                planes + plane_stride * i, crossings + (size_t) 4 * n_planes * i, n_planes};
     sc_run_one(x0 + SC_NX * i, phase0[i], p + p_stride * i, h_max, t_end, dt, n_grid, max_events, &o);
   }
   return 0;
