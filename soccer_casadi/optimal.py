@@ -224,6 +224,7 @@ class KickSolution:
         return out
 
     def kick_dict(self) -> dict:
+        """The kick as the CLI prints it: v0 (m/s), theta and beta (degrees), spin (rad/s)."""
         return {"v0": self.v0, "theta": self.theta_deg, "beta": self.beta_deg, "spin": [float(w) for w in self.spin]}
 
     def as_dict(self) -> dict:

@@ -143,10 +143,12 @@ class FreeKickProblem(FlightProblem):
 
     @property
     def goal_line_x(self) -> float:
+        """x of the goal line (m)."""
         return self.distance * math.cos(self.angle)
 
     @property
     def goal_centre_z(self) -> float:
+        """z of the goal's centre (m)."""
         return -self.distance * math.sin(self.angle)
 
     def wall_ends(self) -> tuple[np.ndarray, np.ndarray]:

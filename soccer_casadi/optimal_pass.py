@@ -83,6 +83,7 @@ class PassSolution:
 
     @property
     def feasible(self) -> bool:
+        """IPOPT converged and every constraint holds in the re-simulation."""
         return self.solver.success and all(v.get("holds", False) for v in self.verified.values())
 
     @property
@@ -91,6 +92,7 @@ class PassSolution:
         return self.force * self.contact_time
 
     def as_dict(self) -> dict:
+        """JSON-ready form: the force P (N, its angles in degrees), the launch kick, checks and solver."""
         v2 = self.launch_state[3:6]
         theta, beta = _angles_of(v2)
         p_theta, p_beta = _angles_of(self.force)

@@ -227,6 +227,7 @@ class ShootingLegs:
         return self.full_state(self.nodes[leg][:, -1])
 
     def full_state(self, moving) -> ca.MX:
+        """Full state (9,) from the moving states, the constant ones filled in."""
         parts = [None] * NX
         for k, i in enumerate(self.dynamics.moving):
             parts[i] = moving[k]
@@ -274,6 +275,7 @@ class SolverReport:
     build_time_s: float = 0.0
 
     def as_dict(self) -> dict:
+        """JSON-ready form."""
         return {
             "status": self.status,
             "success": self.success,

@@ -16,6 +16,7 @@ _ESTIMATED = {"v0": "--v0", "theta": "--theta", "beta": "--beta", "position": "-
 
 
 def register(parser: argparse.ArgumentParser) -> None:
+    """Declare the subcommand's options."""
     parser.add_argument("observations", metavar="observations.csv", help="CSV with header t,x,y,z (s, m), one flight")
     fit = parser.add_argument_group("fit")
     fit.add_argument(
@@ -41,6 +42,7 @@ def _human(result: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve and print; exit status 0 when solved and verified, 1 when infeasible or unsolved."""
     for attr, option in _ESTIMATED.items():
         if getattr(args, attr, None) is not None:
             raise UsageError(f"{option} is estimated from the observations; leave it out")

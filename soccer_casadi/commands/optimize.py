@@ -46,6 +46,7 @@ def _kick_bounds_options(parser: argparse.ArgumentParser, defaults: KickBounds) 
 
 
 def register(parser: argparse.ArgumentParser) -> None:
+    """Declare the subcommand's options."""
     sub = parser.add_subparsers(dest="problem", required=True, metavar="PROBLEM")
     target = sub.add_parser("target", help="reach a point with the least speed, impulse or time, over obstacles")
     target.add_argument("--to", required=True, metavar="X,Y,Z", help="point the ball's centre must reach (m)")
@@ -172,6 +173,7 @@ def _human(result: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve and print; exit status 0 when solved and verified, 1 when infeasible or unsolved."""
     _refuse_decided(args)
     scenario = scenario_from_args(args)
     problem, solution = args.solve_problem(args, scenario)
