@@ -25,6 +25,15 @@ the model's layout (``mass``, ``cd``, ``density``, ``wind_x``, ``stiffness``,
 ``samples`` random draws of the random parameters. Kick ``k`` is grid point
 ``k // samples``; the draws of chunk ``c`` come from the generator seeded with
 ``(seed, c)``, so a chunk is the same wherever and whenever it is computed.
+
+An optional ``[freekick]`` table (:class:`~soccer_casadi.sweep_freekick.FreeKickGeometry`)
+makes it a free-kick study: ``x`` and ``z`` are the spots, ``beta_deg`` is
+measured from the line to the goal's centre, and every kick gets the
+columns of :data:`~soccer_casadi.sweep_freekick.FREEKICK_COLUMNS`::
+
+    [freekick]
+    goal_line_x = 30.0      # m; wall_distance (9.15), wall_height (1.8),
+    goal_centre_z = 0.0     # wall_width (2.0) are optional
 """
 
 from __future__ import annotations
@@ -39,6 +48,7 @@ import numpy as np
 from . import config
 from .batch import model_of
 from .params import ParameterError, Scenario
+from .sweep_freekick import FreeKickGeometry
 
 #: Kick quantities a sweep can vary, besides the model's parameters.
 KICK_PARAMETERS = ("v0", "theta_deg", "beta_deg", "x", "y", "z", "spin_x", "spin_y", "spin_z")
@@ -125,6 +135,7 @@ class SweepSpec:
     chunk_size: int = 10_000
     format: str = "parquet"
     t_end: float | None = None
+    freekick: FreeKickGeometry | None = None
 
     def __post_init__(self) -> None:
         for name, value, low in (("samples", self.samples, 1), ("chunk_size", self.chunk_size, 1), ("seed", self.seed, 0)):
@@ -189,9 +200,11 @@ def load_spec(path: str | Path, chunk_size: int | None = None) -> SweepSpec:
     """Read and validate a sweep spec file (``chunk_size`` overrides the file's)."""
     document = config.read_toml(path)
     origin = str(path)
-    unknown = sorted(set(document) - {"sweep", "scenario", "parameters"})
+    unknown = sorted(set(document) - {"sweep", "scenario", "parameters", "freekick"})
     if unknown:
-        raise ParameterError(f"{origin}: unknown table(s) {', '.join(unknown)}; allowed: sweep, scenario, parameters")
+        raise ParameterError(
+            f"{origin}: unknown table(s) {', '.join(unknown)}; allowed: sweep, scenario, parameters, freekick"
+        )
     sweep = dict(document.get("sweep", {}))
     bad = sorted(set(sweep) - _SWEEP_KEYS)
     if bad:
@@ -213,4 +226,5 @@ def load_spec(path: str | Path, chunk_size: int | None = None) -> SweepSpec:
         chunk_size=sweep.get("chunk_size", 10_000) if chunk_size is None else chunk_size,
         format=sweep.get("format", "parquet"),
         t_end=None if t_end is None else _number(f"{origin}: sweep.t_end", t_end),
+        freekick=FreeKickGeometry.from_table(document["freekick"], origin) if "freekick" in document else None,
     )

@@ -120,3 +120,102 @@ def dispersion_figure(output: str | Path, path: str | Path, where: str = "landin
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+@dataclass
+class SpotShares:
+    """Share of kicks from each spot that enter the goal over the wall (a free-kick sweep).
+
+    Attributes
+    ----------
+    spot_x, spot_z : numpy.ndarray
+        (S,) the spots (m).
+    kicks, over_wall_goal, over_wall : numpy.ndarray
+        (S,) kicks from each spot; of them, those over the wall into the goal,
+        and those over the wall at all.
+    """
+
+    spot_x: np.ndarray
+    spot_z: np.ndarray
+    kicks: np.ndarray
+    over_wall_goal: np.ndarray
+    over_wall: np.ndarray
+
+    @property
+    def share(self) -> np.ndarray:
+        """(S,) over_wall_goal / kicks."""
+        return self.over_wall_goal / np.maximum(self.kicks, 1)
+
+    def as_dict(self) -> dict:
+        """JSON-ready form: overall share and the best spot."""
+        best = int(np.argmax(self.share))
+        return {
+            "spots": len(self.kicks), "kicks": int(self.kicks.sum()),
+            "share_over_wall_into_goal": float(self.over_wall_goal.sum() / max(self.kicks.sum(), 1)),
+            "best_spot_xz": [float(self.spot_x[best]), float(self.spot_z[best])],
+            "best_spot_share": float(self.share[best]),
+        }
+
+
+def spot_shares(output: str | Path) -> SpotShares:
+    """Count, per kick spot (x, z), the kicks over the wall into the goal (streaming over chunks)."""
+    totals: dict[tuple[float, float], np.ndarray] = {}
+    for table in read_sweep(output):
+        if "over_wall_goal" not in table.column_names:
+            raise ParameterError(f"{output} is not a free-kick sweep (its spec has no [freekick] table)")
+        x, z = table["x"].to_numpy(), table["z"].to_numpy()
+        good = table["status"].to_numpy() == 0
+        flags = np.stack([np.ones_like(x), table["over_wall_goal"].to_numpy() & good, table["over_wall"].to_numpy() & good], axis=1)
+        spots, inverse = np.unique(np.stack([x, z], axis=1), axis=0, return_inverse=True)
+        sums = np.zeros((len(spots), 3))
+        np.add.at(sums, inverse.ravel(), flags)
+        for spot, row in zip(map(tuple, spots), sums):
+            totals[spot] = totals.get(spot, 0) + row
+    if not totals:
+        raise ParameterError(f"no chunks in {output}")
+    keys = sorted(totals)
+    rows = np.array([totals[k] for k in keys])
+    spots = np.array(keys)
+    return SpotShares(spots[:, 0], spots[:, 1], rows[:, 0].astype(int), rows[:, 1].astype(int), rows[:, 2].astype(int))
+
+
+def spot_share_figure(output: str | Path, path: str | Path, goal_line_x: float, goal_centre_z: float = 0.0) -> Path:
+    """Write the heat map of the share of kicks from each spot that go over the wall into the goal (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    from .optimal_freekick import GOAL_WIDTH
+
+    shares = spot_shares(output)
+    xs, zs = np.unique(shares.spot_x), np.unique(shares.spot_z)
+    grid = np.full((len(zs), len(xs)), np.nan)
+    grid[np.searchsorted(zs, shares.spot_z), np.searchsorted(xs, shares.spot_x)] = shares.share
+
+    def edges(values: np.ndarray) -> np.ndarray:
+        if len(values) == 1:
+            return np.array([values[0] - 0.5, values[0] + 0.5])
+        middle = 0.5 * (values[1:] + values[:-1])
+        return np.concatenate([[2 * values[0] - middle[0]], middle, [2 * values[-1] - middle[-1]]])
+
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    ax.set_facecolor("#3a7d3a")
+    image = ax.pcolormesh(edges(xs), edges(zs), grid, cmap="magma", vmin=0, shading="flat")
+    fig.colorbar(image, ax=ax, label="share of kicks over the wall into the goal")
+    ax.add_patch(Rectangle((goal_line_x - 16.5, goal_centre_z - 20.16), 16.5, 40.32, fill=False, color="white", lw=1))
+    ax.add_patch(Rectangle((goal_line_x - 5.5, goal_centre_z - 9.16), 5.5, 18.32, fill=False, color="white", lw=1))
+    ax.plot([goal_line_x] * 2, [goal_centre_z - GOAL_WIDTH / 2, goal_centre_z + GOAL_WIDTH / 2], color="white", lw=4,
+            label="goal")
+    ax.axvline(goal_line_x, color="white", lw=1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x along the pitch (m)")
+    ax.set_ylabel("z across (m)")
+    ax.set_title(f"Free kicks over a wall into the goal: {shares.kicks.sum():,} kicks from {len(shares.kicks)} spots")
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -9,7 +9,7 @@ from pathlib import Path
 from ..cli import UsageError
 from ..sweep import run_sweep
 from ..sweep_spec import load_spec
-from ..sweep_summary import dispersion, dispersion_figure
+from ..sweep_summary import dispersion, dispersion_figure, spot_share_figure, spot_shares
 
 NAME = "sweep"
 HELP = "run a sweep or Monte Carlo study from a spec file into chunked Parquet/CSV"
@@ -25,6 +25,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     backend.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="use a running Dask scheduler")
     parser.add_argument("--workers", type=int, default=2, help="LocalCluster workers (with --dask local)")
     parser.add_argument("--plot", metavar="FILE.png", help="write the dispersion figure")
+    parser.add_argument("--heatmap", metavar="FILE.png", help="free-kick sweeps ([freekick] in the spec): write the "
+                        "heat map of the share of kicks from each spot that go over the wall into the goal")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -34,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
     if args.workers < 1:
         raise UsageError(f"--workers must be >= 1, got {args.workers}")
     spec = load_spec(args.spec, args.chunk_size)
+    if args.heatmap and spec.freekick is None:
+        raise UsageError("--heatmap needs a free-kick sweep: add a [freekick] table to the spec")
     output = Path(args.output) if args.output else Path(args.spec).with_suffix(".out")
     client = cluster = None
     if args.dask or args.scheduler:
@@ -59,5 +63,10 @@ def run(args: argparse.Namespace) -> int:
                where: dispersion(output, where).as_dict()}
     if args.plot:
         summary["figure"] = str(dispersion_figure(output, args.plot, where))
+    if spec.freekick is not None:
+        summary["freekick"] = spot_shares(output).as_dict()
+    if args.heatmap:
+        summary["heatmap"] = str(spot_share_figure(output, args.heatmap, spec.freekick.goal_line_x,
+                                                   spec.freekick.goal_centre_z))
     print(json.dumps(summary, indent=1))
     return 0
