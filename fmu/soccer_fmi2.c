@@ -315,10 +315,9 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,
                                         const fmi2ValueReference vKnown_ref[], size_t nKnown,
                                         const fmi2Real dvKnown[], fmi2Real dvUnknown[]) {
-    CHECK("fmi2GetDirectionalDerivative", M_ANY);
-    (void)vUnknown_ref, (void)nUnknown, (void)vKnown_ref, (void)nKnown, (void)dvKnown, (void)dvUnknown;
-    sc_log(inst, SC_ERROR, "logStatusError", "directional derivatives are not provided by this FMU");
-    return fmi2Error;
+    CHECK("fmi2GetDirectionalDerivative", M_VALUES);
+    if (!inst->s.initialized && sc_initialize(inst, 0) != SC_OK) return to_fmi2(fi, SC_ERROR);
+    return to_fmi2(fi, sc_directional(inst, vUnknown_ref, nUnknown, vKnown_ref, nKnown, dvKnown, dvUnknown, 0));
 }
 
 /* -- model exchange -------------------------------------------------------- */

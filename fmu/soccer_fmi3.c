@@ -356,20 +356,32 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     return not_offered(instance, "fmi3GetVariableDependencies");
 }
 
+static fmi3Status derivative(fmi3Instance instance, const char *function, const fmi3ValueReference unknowns[],
+                             size_t nUnknowns, const fmi3ValueReference knowns[], size_t nKnowns,
+                             const fmi3Float64 seed[], size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity,
+                             int adjoint) {
+    CHECK(function, M_VALUES);
+    if (nSeed != (adjoint ? nUnknowns : nKnowns) || nSensitivity != (adjoint ? nKnowns : nUnknowns)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "%s: %zu seeds and %zu sensitivities do not fit %zu unknowns and %zu knowns",
+               function, nSeed, nSensitivity, nUnknowns, nKnowns);
+        return fmi3Error;
+    }
+    if (!inst->s.initialized && sc_initialize(inst, 0) != SC_OK) return to_fmi3(inst, SC_ERROR);
+    return to_fmi3(inst, sc_directional(inst, unknowns, nUnknowns, knowns, nKnowns, seed, sensitivity, adjoint));
+}
+
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                         const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                         size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed, (void)sensitivity;
-    (void)nSensitivity;
-    return not_offered(instance, "fmi3GetDirectionalDerivative");
+    return derivative(instance, "fmi3GetDirectionalDerivative", unknowns, nUnknowns, knowns, nKnowns, seed, nSeed,
+                      sensitivity, nSensitivity, 0);
 }
 
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                     const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                     size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns, (void)nUnknowns, (void)knowns, (void)nKnowns, (void)seed, (void)nSeed, (void)sensitivity;
-    (void)nSensitivity;
-    return not_offered(instance, "fmi3GetAdjointDerivative");
+    return derivative(instance, "fmi3GetAdjointDerivative", unknowns, nUnknowns, knowns, nKnowns, seed, nSeed,
+                      sensitivity, nSensitivity, 1);
 }
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {

@@ -181,6 +181,67 @@ ScStatus sc_initialize(SoccerInstance *inst, int lock) {
     return SC_OK;
 }
 
+/* Row of the Jacobian for an unknown (-1 - state index for a state, which is its own identity), or
+ * SM_JAC_ROWS if the value reference cannot be an unknown. */
+static int jacobian_row(unsigned vr) {
+    if (vr >= SM_VR_DERIVATIVES && vr < SM_VR_DERIVATIVES + SM_NX) return (int)(vr - SM_VR_DERIVATIVES);
+    if (vr >= SM_VR_FORCES && vr < SM_VR_FORCES + SM_NF) return SM_NX + (int)(vr - SM_VR_FORCES);
+    if (vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX) return -1 - (int)(vr - SM_VR_STATES);
+    return SM_JAC_ROWS;
+}
+
+static int jacobian_column(unsigned vr) {
+    if (vr >= SM_VR_STATES && vr < SM_VR_STATES + SM_NX) return (int)(vr - SM_VR_STATES);
+    if (vr >= SM_VR_INPUTS && vr < SM_VR_INPUTS + 3) return SM_NX + (int)(vr - SM_VR_INPUTS);
+    return -1;
+}
+
+ScStatus sc_directional(SoccerInstance *inst, const unsigned *unknowns, size_t n_unknowns, const unsigned *knowns,
+                        size_t n_knowns, const double *seed, double *sensitivity, int adjoint) {
+    SoccerSnapshot *s = &inst->s;
+    double J[SM_JAC_ROWS * SM_JAC_COLS];
+    size_t i, k;
+    if ((n_unknowns && !unknowns) || (n_knowns && !knowns) || (n_knowns + n_unknowns && (!seed || !sensitivity))) {
+        sc_log(inst, SC_ERROR, "logStatusError", "directional derivative: null array");
+        return SC_ERROR;
+    }
+    for (i = 0; i < n_unknowns; i++) {
+        if (jacobian_row(unknowns[i]) == SM_JAC_ROWS) {
+            sc_log(inst, SC_ERROR, "logStatusError",
+                   "directional derivative: value reference %u is not a derivative, force or state", unknowns[i]);
+            return SC_ERROR;
+        }
+    }
+    for (k = 0; k < n_knowns; k++) {
+        if (jacobian_column(knowns[k]) < 0) {
+            sc_log(inst, SC_ERROR, "logStatusError",
+                   "directional derivative: value reference %u is not a state or an input", knowns[k]);
+            return SC_ERROR;
+        }
+    }
+    apply_inputs(s);
+    if (sm_jacobian(s->stopped ? SM_FLIGHT : s->phase, s->t, s->x, s->p, J)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "the Jacobian of phase %d is not finite at t = %g s", s->phase, s->t);
+        return SC_ERROR;
+    }
+    if (s->stopped) /* the ball no longer moves */
+        for (int c = 0; c < SM_JAC_COLS; c++)
+            for (int r = 0; r < SM_NX; r++) J[r + c * SM_JAC_ROWS] = 0;
+    for (i = 0; i < (adjoint ? n_knowns : n_unknowns); i++) sensitivity[i] = 0;
+    for (i = 0; i < n_unknowns; i++) {
+        int row = jacobian_row(unknowns[i]);
+        for (k = 0; k < n_knowns; k++) {
+            int col = jacobian_column(knowns[k]);
+            double entry = row >= 0 ? J[row + col * SM_JAC_ROWS] : (col == -1 - row ? 1.0 : 0.0);
+            if (adjoint)
+                sensitivity[k] += entry * seed[i];
+            else
+                sensitivity[i] += entry * seed[k];
+        }
+    }
+    return SC_OK;
+}
+
 ScStatus sc_derivatives(SoccerInstance *inst, double *xdot) {
     SoccerSnapshot *s = &inst->s;
     if (s->stopped) {

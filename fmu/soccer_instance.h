@@ -71,6 +71,13 @@ int sc_is_real_vr(unsigned vr);
  * lock = 1 ends initialisation (parameters become fixed). */
 ScStatus sc_initialize(SoccerInstance *inst, int lock);
 
+/* Directional (adjoint = 0) or adjoint (adjoint = 1) derivatives of derivatives, forces or
+ * states with respect to states and wind inputs, at the current point:
+ * forward  sensitivity[i] = sum_k J[unknown i, known k] seed[k]   (n_unknowns values)
+ * adjoint  sensitivity[k] = sum_i J[unknown i, known k] seed[i]   (n_knowns values) */
+ScStatus sc_directional(SoccerInstance *inst, const unsigned *unknowns, size_t n_unknowns, const unsigned *knowns,
+                        size_t n_knowns, const double *seed, double *sensitivity, int adjoint);
+
 /* Model exchange. */
 ScStatus sc_derivatives(SoccerInstance *inst, double *xdot);
 ScStatus sc_event_indicators(SoccerInstance *inst, double *z);

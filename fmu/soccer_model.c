@@ -48,6 +48,10 @@ int sm_forces(int phase, double t, const double *x, const double *p, double *f) 
     return phase_call(sc_forces, phase, t, x, p, f, SM_NF);
 }
 
+int sm_jacobian(int phase, double t, const double *x, const double *p, double *J) {
+    return phase_call(sc_jacobian, phase, t, x, p, J, SM_JAC_ROWS * SM_JAC_COLS);
+}
+
 int sm_reset(int phase, int j, double t, const double *x, const double *p, double *x_plus, int *next_phase) {
     double code = phase, guard = j, time = t, next = NAN;
     const double *arg[5] = {&code, &guard, &time, x, p};

@@ -26,6 +26,11 @@ int sm_rates(int phase, double t, const double *x, const double *p, double *r);
 int sm_reset(int phase, int j, double t, const double *x, const double *p, double *x_plus, int *next_phase);
 /* SM_NF force components (N), three per model component. */
 int sm_forces(int phase, double t, const double *x, const double *p, double *f);
+/* Rows of the Jacobian: the SM_NX derivatives, then the SM_NF forces; columns: the
+ * SM_NX states, then the 3 wind inputs. Stored column-major in J[SM_JAC_ROWS * SM_JAC_COLS]. */
+#define SM_JAC_ROWS (SM_NX + SM_NF)
+#define SM_JAC_COLS (SM_NX + 3)
+int sm_jacobian(int phase, double t, const double *x, const double *p, double *J);
 /* Initial state, effective parameters and phase from the SM_N_KICK kick parameters
  * (v0 in m/s, theta0 and beta0 in deg, spin0 in rad/s) and the start position (m). */
 int sm_start(const double *kick, const double *position, const double *p, double *x0, double *p_effective,

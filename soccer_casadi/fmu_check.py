@@ -38,8 +38,10 @@ from .trajectory import Trajectory
 EVENT_TIME_TOLERANCE = 1e-4
 #: Required agreement of positions with ``simulate`` (m), issue 5.
 POSITION_TOLERANCE = 1e-3
-#: fmpy CVode relative tolerance for model-exchange runs.
-ME_RELATIVE_TOLERANCE = 1e-9
+#: fmpy CVode relative tolerance for model-exchange runs. fmpy allows CVode 500 internal steps per
+#: output interval; at 1e-9 a bounce with spin (stiff pivot-friction moment) needs more within 100 ms,
+#: at 1e-8 it does not, and event times stay within ~2e-6 s of simulate.
+ME_RELATIVE_TOLERANCE = 1e-8
 #: Communication steps / output intervals checked (s).
 CHECK_STEPS = (1e-3, 0.1)
 #: The constant wind of the wind check (m/s): a head-and-cross wind.

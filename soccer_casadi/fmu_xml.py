@@ -8,6 +8,9 @@ calculated outputs and the calculated states and derivatives (FMI 2.0.4
 Sec. 2.2.8, FMI 3.0 Sec. 2.4.8). Dependencies are not listed, which the
 standards define as "depends on all knowns": true for a hybrid model whose
 outputs change with the phase.
+
+Directional (and, in FMI 3, adjoint) derivatives are provided for the state
+derivatives, forces and states with respect to the states and wind inputs.
 """
 
 from __future__ import annotations
@@ -118,7 +121,7 @@ def model_description_fmi2(interface: FmuInterface, guid: str, model_identifier:
     """The FMI 2.0 ``modelDescription.xml`` (model exchange and co-simulation)."""
     root = _root("2.0", "guid", guid, {"numberOfEventIndicators": str(interface.n_event_indicators)})
     shared = {"modelIdentifier": model_identifier, "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
-              "canNotUseMemoryManagementFunctions": "false", "providesDirectionalDerivative": "false"}
+              "canNotUseMemoryManagementFunctions": "false", "providesDirectionalDerivative": "true"}
     me = ET.SubElement(root, "ModelExchange", {**shared, "completedIntegratorStepNotNeeded": "true"})
     cs = ET.SubElement(root, "CoSimulation", {**shared, "canHandleVariableCommunicationStepSize": "true",
                                               "canInterpolateInputs": "false", "maxOutputDerivativeOrder": "0"})
@@ -158,7 +161,7 @@ def model_description_fmi3(interface: FmuInterface, guid: str, model_identifier:
     """The FMI 3.0 ``modelDescription.xml`` (model exchange and co-simulation)."""
     root = _root("3.0", "instantiationToken", guid, {})
     shared = {"modelIdentifier": model_identifier, "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
-              "providesDirectionalDerivatives": "false"}
+              "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true"}
     ET.SubElement(root, "ModelExchange", {**shared, "needsCompletedIntegratorStep": "false"})
     ET.SubElement(root, "CoSimulation", {**shared, "canHandleVariableCommunicationStepSize": "true",
                                          "maxOutputDerivativeOrder": "0", "hasEventMode": "false",

@@ -16,8 +16,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
 from soccer_casadi import config
@@ -339,6 +339,77 @@ def test_shipped_sources_rebuild_into_a_working_binary(fmus, version, tmp_path):
     rebuilt = run_fmu(unzipped, "CoSimulation", 0.1, 3.0)
     for field in ("x", "y", "z", "event_count", "last_event_time"):
         np.testing.assert_allclose(rebuilt[field], original[field], rtol=0, atol=1e-12)
+
+
+def _model_exchange(path: Path, version: int, folder: Path, starts: dict):
+    """An FMU instance in continuous-time mode after initialisation from ``starts``."""
+    description = fmpy.read_model_description(str(path))
+    unzipped = fmpy.extract(str(path), unzipdir=str(folder))
+    cls = FMU2Model if version == 2 else FMU3Model
+    token = description.guid if version == 2 else description.instantiationToken
+    fmu = cls(guid=token, unzipDirectory=unzipped, modelIdentifier=description.modelExchange.modelIdentifier,
+              instanceName="jacobian")
+    fmu.instantiate()
+    vrs = {v.name: v.valueReference for v in description.modelVariables}
+    if version == 2:
+        fmu.setupExperiment(startTime=0.0)
+    (fmu.setReal if version == 2 else fmu.setFloat64)([vrs[k] for k in starts], list(starts.values()))
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.newDiscreteStates() if version == 2 else fmu.updateDiscreteStates()
+    fmu.enterContinuousTimeMode()
+    return fmu, vrs, description
+
+
+#: Start values that put the ball in flight, in ground contact (below its resting height, falling) and
+#: rolling (on the ground, level, spin matching its speed: no slip; r = 0.1143 m).
+JACOBIAN_STARTS = {
+    1: {"spin0_x": 5.0, "spin0_y": 20.0, "spin0_z": -7.0},
+    2: {"y": -0.002, "theta0": -30.0},
+    3: {"theta0": 0.0, "beta0": 0.0, "v0": 5.0, "spin0_z": -5.0 / 0.1143},
+}
+
+
+@pytest.mark.parametrize("phase", sorted(JACOBIAN_STARTS))
+@pytest.mark.parametrize("version", [2, 3])
+def test_directional_derivatives_match_finite_differences(fmus, version, phase, tmp_path):
+    """d(derivatives, forces)/d(states, wind) from the FMU equals central differences of its own outputs."""
+    fmu, vrs, description = _model_exchange(fmus["bounces", version], version, tmp_path, JACOBIAN_STARTS[phase])
+    get = fmu.getReal if version == 2 else fmu.getFloat64
+    assert (fmu.getInteger if version == 2 else fmu.getInt32)([vrs["phase"]])[0] == phase
+    states = ["x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz"]
+    forces = [v.name for v in description.modelVariables if "_force_" in v.name]
+    unknowns = [vrs[f"der({s})"] for s in states] + [vrs[f] for f in forces]
+    knowns = [vrs[s] for s in states] + [vrs[f"wind_{a}"] for a in "xyz"]
+    x0 = np.array(get([vrs[s] for s in states]))
+    w0 = np.array([1.5, 0.0, -0.8])
+
+    def evaluate(point):
+        fmu.setContinuousStates((ctypes.c_double * 9)(*point[:9]), 9)
+        (fmu.setReal if version == 2 else fmu.setFloat64)(knowns[9:], list(point[9:]))
+        return np.array(get(unknowns))
+
+    point = np.r_[x0, w0]
+    differences = np.zeros((len(unknowns), 12))
+    for k in range(12):
+        h = 1e-6 * max(1.0, abs(point[k]))
+        step = np.eye(12)[k] * h
+        differences[:, k] = (evaluate(point + step) - evaluate(point - step)) / (2 * h)
+    evaluate(point)
+    forward = np.column_stack([
+        fmu.getDirectionalDerivative(unknowns, knowns, list(np.eye(12)[k])) for k in range(12)
+    ])
+    scale = np.max(np.abs(forward))
+    assert np.max(np.abs(forward[:, 9:])) > 1e-3  # the wind inputs act on the ball through the drag
+    np.testing.assert_allclose(forward, differences, rtol=1e-6, atol=1e-9 * scale)
+    if version == 3:  # the adjoint is the transpose: row i of J from seed e_i
+        adjoint = np.vstack([
+            fmu.getAdjointDerivative(unknowns, knowns, list(np.eye(len(unknowns))[i]), nSensitivity=12)
+            for i in range(len(unknowns))
+        ])
+        np.testing.assert_allclose(adjoint, forward, rtol=1e-14, atol=1e-14 * scale)
+    fmu.terminate()
+    fmu.freeInstance()
 
 
 #: Warnings the wrapper must compile without; CasADi's generated code leaves parameters unused.

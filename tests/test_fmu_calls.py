@@ -141,6 +141,9 @@ SCRIPT = textwrap.dedent(
     def case_me_states_in_event_mode(fmu):
         initialised(fmu).setContinuousStates((ctypes.c_double * 9)(*[0.0] * 9), 9)
 
+    def case_derivative_with_respect_to_a_parameter(fmu):
+        initialised(fmu).getDirectionalDerivative([vr["der(vx)"]], [vr["mass"]], [1.0])
+
     def case_wrong_token(fmu):
         fresh(token="{00000000-0000-0000-0000-000000000000}")
 
@@ -185,6 +188,7 @@ EXPECTED_MESSAGE = {
     "corrupt_serialised_state": "not a serialised state",
     "me_nan_state": "not finite",
     "me_states_in_event_mode": "not allowed in the current state",
+    "derivative_with_respect_to_a_parameter": "is not a state or an input",
     "wrong_token": "wrong",
 }
 
