@@ -650,12 +650,7 @@ class SensitivityAnalysis:
         """Evaluate the outputs and their Jacobian at the nominal parameters."""
         u = ca.MX.sym("u", len(self.inputs.names))
         y = self._graph(u)
-        # Forward mode on purpose: the integrators then give forward sensitivities,
-        # integrated with error control. Reverse mode (what casadi.jacobian picks when
-        # there are fewer outputs than parameters) goes through CVODES adjoints, whose
-        # interpolated forward trajectory made errors of ~1e-4 through contact phases.
-        seeds = ca.DM.eye(u.numel())
-        function = ca.Function("sensitivity", [u], [y, ca.jtimes(y, u, seeds)], ["u"], ["y", "dy_du"])
+        function = ca.Function("sensitivity", [u], [y, _jacobian(y, u)], ["u"], ["y", "dy_du"])
         values, jacobian = function(self.inputs.nominal)
         return SensitivityResult(
             outputs=tuple(r.name for r in self.requests),
@@ -693,6 +688,20 @@ class SensitivityAnalysis:
             down[j] -= h
             columns.append((self.outputs_of(self.simulate(up)) - self.outputs_of(self.simulate(down))) / (2 * h))
         return np.column_stack(columns)
+
+
+def _jacobian(y: ca.MX, u: ca.MX) -> ca.MX:
+    """dy/du in forward mode: one forward-sensitivity sweep per parameter.
+
+    Not ``casadi.jacobian``, which may pick reverse mode (adjoints) when there
+    are fewer outputs than parameters: with CasADi's default ``quad_err_con =
+    False`` the adjoint quadratures of CVODES are not error-controlled, and
+    through the kick phase they were measured 48 % wrong (d x / d P: 1.72e-4
+    instead of kd^2 / 2m = 1.16e-4); with ``quad_err_con`` they are right and
+    reverse mode was 6x faster on grass (13 outputs x 20 parameters), but the
+    integrators are the simulator's, built without that option.
+    """
+    return ca.jtimes(y, u, ca.DM.eye(u.numel()))
 
 
 def segment_integrator(model: HybridModel, phase: Phase, rtol: float, atol: float) -> ca.Function:

@@ -150,7 +150,7 @@ def test_bounces_with_friction_match_central_differences():
     )
     analysis = SensitivityAnalysis(
         scenario,
-        ["v0", "theta", "spin_y", "stiffness", "damping", "friction"],
+        ["v0", "theta", "spin_y", "stiffness", "damping", "friction", "mass"],
         ["liftoff[1].t", "liftoff[1].vy", "liftoff[1].wz", "touchdown[2].t", "touchdown[2].x", "plane_x=25.y"],
     )
     kinds = [s.kind for s in analysis.segments]
@@ -166,10 +166,15 @@ def test_kick_phase_derivatives_match_central_differences():
         settings=Settings(rtol=1e-12, atol=1e-12, dt=0.5),
     )
     analysis = SensitivityAnalysis(
-        scenario, ["v0", "theta", "kick_duration", "lever_arm_z", "mass"], ["kick_end.t", "landing.t", "landing.x", "landing.z"]
+        scenario,
+        ["v0", "theta", "kick_duration", "lever_arm_z", "mass"],
+        ["kick_end.t", "kick_end.x", "landing.t", "landing.x", "landing.z"],
     )
     result = analysis.run()
     assert result.entry("kick_end.t", "kick_duration") == pytest.approx(1.0, rel=1e-12)
+    # constant force from rest: x(dt) = (v2x / 2) dt at fixed v2, so d x / d dt = v2x / 2
+    v2x = 20.0 * np.cos(np.radians(30.0)) * np.cos(np.radians(10.0))
+    assert result.entry("kick_end.x", "kick_duration") == pytest.approx(v2x / 2, rel=1e-9)
     assert_scaled_close(result, analysis.central_differences(), tol=1e-6)
 
 
@@ -178,7 +183,9 @@ def test_rest_point_through_rolling_matches_central_differences():
     scenario = Scenario(
         air=Air(drag="paper"), ground=grass(), kick=PAPER_KICK, settings=Settings(t_end=30.0, dt=1.0, rtol=1e-12, atol=1e-12)
     )
-    analysis = SensitivityAnalysis(scenario, ["v0", "beta", "rolling_resistance"], ["rolling[1].t", "rest.t", "rest.x", "rest.z"])
+    analysis = SensitivityAnalysis(
+        scenario, ["v0", "beta", "rolling_resistance", "friction", "spin_decay"], ["rolling[1].t", "rest.t", "rest.x", "rest.z"]
+    )
     assert [s.kind for s in analysis.segments][-2:] == ["rolling", "rest"]
     result = analysis.run()
     assert_scaled_close(result, analysis.central_differences(), tol=3e-5)
