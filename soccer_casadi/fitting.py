@@ -30,11 +30,13 @@ from typing import Sequence
 import casadi as ca
 import numpy as np
 
-from .components import Phase
-from .hybrid import HybridModel
+from .components import Contribution, Phase
+from .hybrid import HybridModel, default_components
 from .kick import velocity_components
+from .optimal import EARLY_TOUCHDOWN_TIME, VERIFY_TOLERANCE, check, position_at
 from .optimal_transcription import QUIET_IPOPT, CompiledSolver, PhaseDynamics, SolverReport, compiled
 from .params import ParameterError, Scenario
+from .simulate import Simulator
 
 #: Largest RK4 step between observations (s). At 0.02 s the RK4 error over a
 #: 2 s flight is ~1e-6 m, far below tracking noise (~1 cm).
@@ -43,6 +45,37 @@ MAX_STEP = 0.02
 MIN_OBSERVATIONS = 6
 #: Which model force each scale factor multiplies.
 SCALE_FORCES = {"drag": "drag", "lift": "magnus"}
+
+
+class ScaledForce:
+    """A component whose force is multiplied by a fixed factor; its torque and constraints are kept.
+
+    Parameters
+    ----------
+    inner : Component
+        The component to scale (drag, Magnus lift, ...).
+    factor : float
+        Scale factor on its force (-).
+    """
+
+    def __init__(self, inner, factor: float) -> None:
+        self.inner = inner
+        self.factor = float(factor)
+        self.name = inner.name
+        self.phases = inner.phases
+
+    def parameters(self):
+        """The inner component's parameters."""
+        return self.inner.parameters()
+
+    def contribute(self, ctx) -> Contribution:
+        """The inner contribution with its force scaled."""
+        c = self.inner.contribute(ctx)
+        return Contribution(force=self.factor * c.force, torque=c.torque, algebraic=c.algebraic)
+
+    def constraints(self, ctx, acceleration, spin_rate):
+        """The inner component's constraints."""
+        return self.inner.constraints(ctx, acceleration, spin_rate)
 
 
 @dataclass(frozen=True)
@@ -126,6 +159,10 @@ class FitResult:
     notes : list of str
     residuals : numpy.ndarray
         (n, 3) fitted minus observed positions (m).
+    verified : dict
+        The fitted kick re-simulated with the exact-event simulator (with the
+        fitted force scales): how far it is from the RK4 fit, and whether it
+        stays airborne over the observations.
     """
 
     names: tuple[str, ...]
@@ -141,6 +178,7 @@ class FitResult:
     known_spin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     notes: list[str] = field(default_factory=list)
     residuals: np.ndarray | None = None
+    verified: dict = field(default_factory=dict)
 
     def estimate(self, name: str) -> tuple[float, float]:
         """(value, standard error) of one parameter."""
@@ -166,6 +204,7 @@ class FitResult:
             "jacobian_condition": self.jacobian_condition,
             "correlation": self.correlation().tolist(),
             "solver": self.solver.as_dict(),
+            "verified": self.verified,
             "notes": self.notes,
         }
 
@@ -334,7 +373,7 @@ class TrajectoryFit:
         values = theta * to_user
         covariance = covariance * np.outer(to_user, to_user)
         errors = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
-        return FitResult(
+        result = FitResult(
             names=self.names,
             values=values,
             standard_errors=errors,
@@ -349,3 +388,34 @@ class TrajectoryFit:
             notes=notes,
             residuals=residuals,
         )
+        result.verified = self.verify(theta, np.asarray(predict(theta)).T)
+        return result
+
+    def verify(self, theta: np.ndarray, fitted: np.ndarray) -> dict:
+        """Re-simulate the fitted kick exactly and compare with the RK4 fit at the observation times.
+
+        Parameters
+        ----------
+        theta : numpy.ndarray
+            Estimates in SI units (angles in radians).
+        fitted : numpy.ndarray
+            (n, 3) RK4 positions at the observation times (m).
+        """
+        t, x0 = self.observations.t, np.asarray(self._initial_function()(theta)[0]).reshape(-1)
+        if t[0] != 0.0 and not self.dynamics.autonomous:
+            return {"exact_vs_fit": {"holds": False, "reason": "time-dependent model and t0 != 0: shift the times to start at 0"}}
+        factors = dict(zip([SCALE_FORCES[s] for s in self.scales], theta[len(theta) - len(self.scales) :]))
+        components = [ScaledForce(c, factors[c.name]) if c.name in factors else c for c in default_components(self.scenario)]
+        model = HybridModel(self.scenario, components)
+        settings = self.scenario.settings
+        span = float(t[-1] - t[0])
+        trajectory = Simulator(model, rtol=settings.rtol, atol=settings.atol).run(x0=x0, t_end=span + 1e-9, dt=min(settings.dt, 0.01))
+        exact = np.array([position_at(trajectory, ti - t[0]) for ti in t])
+        gap = float(np.max(np.linalg.norm(exact - fitted, axis=1)))
+        within = trajectory.t <= span - EARLY_TOUCHDOWN_TIME
+        grounded = int(np.count_nonzero(trajectory.phase[within] != Phase.FLIGHT))
+        ended_early = trajectory.t[-1] < span - EARLY_TOUCHDOWN_TIME
+        return {
+            "exact_vs_fit": check(gap <= VERIFY_TOLERANCE, max_gap_m=gap, tolerance_m=VERIFY_TOLERANCE),
+            "airborne": check(not grounded and not ended_early, grounded_samples=grounded, touchdowns=len(trajectory.events_of("touchdown"))),
+        }

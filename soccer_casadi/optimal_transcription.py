@@ -126,6 +126,8 @@ class PhaseDynamics:
         rhs = ca.Function(f"rhs_{phase.name.lower()}", [t, x, p], [xdot])
         #: ``(t, x, p) -> dx/dt`` as transcribed (spin held, forces scaled).
         self.rhs = rhs
+        #: Whether dx/dt does not depend on the time (no wind table).
+        self.autonomous: bool = not bool(ca.depends_on(xdot, t))
         #: Indices of the states that change in this phase.
         self.moving: tuple[int, ...] = tuple(i for i in range(NX) if not xdot[i].is_zero())
         #: Indices of the states that stay constant in this phase.

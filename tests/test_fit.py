@@ -140,3 +140,23 @@ def test_unknown_scale_is_refused():
     flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
     with pytest.raises(ParameterError, match="scale factors can be"):
         TrajectoryFit(NO_GROUND, Observations(flight.t, flight.position), scales=("wind",))
+
+
+def test_fitted_kick_is_re_simulated_exactly_with_its_force_scales():
+    flight = _truth_flight(NO_GROUND, 25.0, 20.0, 5.0)
+    result = TrajectoryFit(NO_GROUND, _noisy(flight, seed=8), scales=("drag",), fit_spin=False).solve()
+    assert result.verified["exact_vs_fit"]["holds"]
+    # RK4 at <= 0.02 s steps against CVODES at 1e-10, including the fitted drag scale in both.
+    assert result.verified["exact_vs_fit"]["max_gap_m"] < 1e-5
+    assert result.verified["airborne"]["holds"]
+
+
+def test_data_with_a_bounce_fail_the_airborne_check(tmp_path, capsys):
+    grass = Scenario(ground=Ground(name="grass"))
+    flight = _truth_flight(grass, 12.0, 35.0, 0.0, t_end=1.8)
+    assert flight.landing is not None and flight.landing.t < 1.7
+    data = _noisy(flight, seed=9)
+    path = _write(tmp_path / "bounce.csv", np.c_[data.t, data.position])
+    assert main(["fit", str(path), "--ground", "grass", "--spin", "0,0,0", "--json"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert not out["verified"]["airborne"]["holds"]

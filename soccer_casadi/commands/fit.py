@@ -37,12 +37,15 @@ def _human(result: dict) -> str:
     for name, estimate in result["estimates"].items():
         lines.append(f"  {name:<11} {estimate['value']:12.5f} +/- {estimate['standard_error']:.5f}")
     lines.append(f"residual rms {result['residual_rms_m'] * 100:.3f} cm, noise estimate {result['sigma_m'] * 100:.3f} cm, dof {result['dof']}")
+    for name, check in result["verified"].items():
+        details = ", ".join(f"{k} {v:.3g}" for k, v in check.items() if k not in ("holds", "reason"))
+        lines.append(f"verified  {name}: {'holds' if check['holds'] else 'FAILS'} ({check.get('reason', details)})")
     lines += [f"note  {note}" for note in result["notes"]]
     return "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Solve and print; exit status 0 when solved and verified, 1 when infeasible or unsolved."""
+    """Fit and print; exit status 0 when solved and the exact re-simulation agrees, else 1."""
     for attr, option in _ESTIMATED.items():
         if getattr(args, attr, None) is not None:
             raise UsageError(f"{option} is estimated from the observations; leave it out")
@@ -61,4 +64,5 @@ def run(args: argparse.Namespace) -> int:
         fit_figure(observations, result, problem.predict(result), args.plot)
     summary = result.as_dict()
     print(json.dumps(summary, indent=1) if args.json else _human(summary))
-    return 0 if result.solver.success else 1
+    verified = all(check.get("holds", False) for check in result.verified.values())
+    return 0 if result.solver.success and verified else 1
