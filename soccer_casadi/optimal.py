@@ -64,7 +64,7 @@ MIN_LEG_DURATION = 1e-3
 #: Starting elevations of the multi-start (degrees).
 DEFAULT_START_ELEVATIONS = (15.0, 35.0, 55.0)
 #: A re-simulated constraint "holds" if violated by at most this (m). The RK4
-#: transcription error at N = 10 intervals per leg is ~1e-5 m (bench/results/optimal.md).
+#: transcription error at ten RK4 steps per leg is ~1e-6 m (bench/results/optimal.md).
 VERIFY_TOLERANCE = 1e-3
 #: A touchdown this much (s) before the arrival is still the arrival, not a bounce before it.
 EARLY_TOUCHDOWN_TIME = 1e-3
@@ -405,7 +405,7 @@ class FlightProblem:
         Parameters
         ----------
         method : MultipleShooting, optional
-            Transcription (default ``MultipleShooting(N=10)``).
+            Transcription (default ``MultipleShooting()``: 5 intervals x 2 RK4 steps per leg).
         starts : sequence of float
             Starting elevations (degrees) of the multi-start.
         verbose : bool

@@ -204,7 +204,7 @@ class KickForceProblem:
         Parameters
         ----------
         method : MultipleShooting, optional
-            Transcription of the flight (default ``MultipleShooting(N=10)``).
+            Transcription of the flight (default ``MultipleShooting()``: 5 intervals x 2 RK4 steps).
         verbose : bool
             Let IPOPT print its iterations.
         verify : bool

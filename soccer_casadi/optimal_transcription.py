@@ -51,7 +51,9 @@ class MultipleShooting:
     N : int
         Shooting intervals per leg.
     substeps : int
-        RK4 steps per shooting interval.
+        RK4 steps per shooting interval. The default 5 x 2 takes the same ten
+        RK4 steps per leg as 10 x 1 (same answer) with half the shooting
+        variables, so IPOPT's iterations are cheaper.
     expand : bool
         Expand the NLP into scalar expressions (SX) before IPOPT. Building
         takes ~3x longer, each solve ~1.5x less; for one-off solves leave it
@@ -59,8 +61,8 @@ class MultipleShooting:
         (bench/results/optimal.md).
     """
 
-    N: int = 10
-    substeps: int = 1
+    N: int = 5
+    substeps: int = 2
     expand: bool = True
 
     def __post_init__(self) -> None:

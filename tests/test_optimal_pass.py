@@ -36,7 +36,7 @@ def test_round_trip_recovers_the_papers_kick_force(profile):
     solution = KickForceProblem(scenario, target, landing.t).solve()
     expected = impulse_force(scenario.ball.mass, (0, 0, 0), launch_velocity_of(kick), PAPER_CONTACT_TIME)
     assert np.linalg.norm(expected) == pytest.approx(0.43 * 20.0 / 0.012)
-    # RK4 at N = 10 misses the exact flight by ~1e-5 m over 1.2 s: ~1e-5 relative in the force.
+    # Ten RK4 steps per leg miss the exact flight by ~1e-5 m over 1.2 s: ~1e-5 relative in the force.
     assert np.allclose(solution.force, expected, rtol=1e-4)
     assert solution.feasible
     # Eq. 2.1: P dt = m (v2 - v1) holds for the re-simulated launch velocity.

@@ -57,7 +57,7 @@ def test_least_speed_matches_scipy_brute_force_with_drag():
     distance = math.hypot(20.0, 5.0)
     v0_ref, theta_ref = _brute_force_least_speed(HybridModel(NO_GROUND), distance)
     assert solution.solver.success and solution.feasible
-    # RK4 at N = 10 misses the exact flight by ~1e-6 m, so v0 agrees to ~1e-7 relative; the optimum is flat
+    # Ten RK4 steps per leg miss the exact flight by ~1e-6 m, so v0 agrees to ~1e-7 relative; the optimum is flat
     # in theta (dv0/dtheta = 0), so theta is only determined to ~sqrt(1e-7) rad, i.e. ~0.02 degrees.
     assert solution.v0 == pytest.approx(v0_ref, rel=1e-5)
     assert solution.theta_deg == pytest.approx(math.degrees(theta_ref), abs=0.05)
@@ -108,15 +108,15 @@ def test_solution_samples_match_the_exact_resimulation():
     times = np.linspace(0.0, solution.flight_time, 7)
     sampled = solution.sample(times)
     exact = np.array([position_at(solution.trajectory, t) for t in times])
-    # RK4 at N = 10 per leg is ~1e-6 m off the exact flight; Hermite reading of the 0.01 s samples ~1e-8 m.
+    # Ten RK4 steps per leg are ~1e-6 m off the exact flight; Hermite reading of the 0.01 s samples ~1e-8 m.
     assert np.max(np.abs(sampled[:, :3] - exact)) < 1e-5
     assert np.allclose(sampled[-1, :3], (20.0, 0.0, -5.0), atol=1e-9)
 
 
 def test_refinement_converges_at_fourth_order():
     target = (20.0, 0.0, -5.0)
-    coarse = TargetProblem(NO_GROUND, target).solve(method=MultipleShooting(N=4), starts=(35.0,))
-    fine = TargetProblem(NO_GROUND, target).solve(method=MultipleShooting(N=8), starts=(35.0,))
+    coarse = TargetProblem(NO_GROUND, target).solve(method=MultipleShooting(N=4, substeps=1), starts=(35.0,))
+    fine = TargetProblem(NO_GROUND, target).solve(method=MultipleShooting(N=8, substeps=1), starts=(35.0,))
     err_coarse = coarse.verified["target"]["error_m"]
     err_fine = fine.verified["target"]["error_m"]
     assert 8.0 < err_coarse / err_fine < 32.0  # RK4: halving h divides the error by ~16

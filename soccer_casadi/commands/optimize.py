@@ -24,8 +24,8 @@ _SPIN_DECIDED = {"spin": "--spin", "spin_rps": "--spin-rps", "lever_arm": "--lev
 def _common(parser: argparse.ArgumentParser, starts: str | None) -> None:
     add_physics_options(parser)
     solve = parser.add_argument_group("optimisation")
-    solve.add_argument("--intervals", type=int, default=10, help="RK4 shooting intervals per flight leg (default 10)")
-    solve.add_argument("--substeps", type=int, default=1, help="RK4 steps per shooting interval (default 1)")
+    solve.add_argument("--intervals", type=int, default=5, help="RK4 shooting intervals per flight leg (default 5)")
+    solve.add_argument("--substeps", type=int, default=2, help="RK4 steps per shooting interval (default 2)")
     solve.add_argument(
         "--expand", action="store_true", help="expand the NLP to scalar expressions: slower to build, faster per solve"
     )
