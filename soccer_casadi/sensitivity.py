@@ -484,6 +484,10 @@ class SensitivityAnalysis:
                     return k
         return None
 
+    def check_available(self, outputs: Sequence[str]) -> None:
+        """Raise :class:`ParameterError` saying why, if the nominal kick lacks one of ``outputs``."""
+        self._check_available([parse_output(o) for o in outputs])
+
     def _check_available(self, requests: Sequence[OutputRequest]) -> None:
         kinds = sorted({s.kind for s in self.segments if s.guard is not None})
         for request in requests:

@@ -1,4 +1,4 @@
-"""Linearised uncertainty of the landing point from uncertain kick parameters.
+"""Linearised uncertainty of the landing point (or the rest point, or any event's) from uncertain kick parameters.
 
 With independent parameter errors of standard deviations sigma_j (in the
 units the CLI takes: m/s, degrees, ...), the landing point (x, z) has, to first
@@ -22,10 +22,23 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from .params import ParameterError, Scenario
-from .sensitivity import SensitivityAnalysis, SensitivityResult
+from .sensitivity import SensitivityAnalysis, SensitivityResult, parse_output
 
 #: The landing point on the ground plane.
 LANDING_OUTPUTS = ("landing.x", "landing.z")
+
+
+def ground_point_outputs(event: str) -> tuple[str, str]:
+    """The outputs (x, z) of an event on the ground plane: ``landing``, ``rest``, ``touchdown[2]``, ...
+
+    Raises
+    ------
+    ParameterError
+        If ``event`` is not an event name (planes are refused: their crossing point is fixed on one axis).
+    """
+    if parse_output(f"{event}.x").kind == "plane":
+        raise ParameterError(f"the dispersion is of an event such as landing or rest, not of a plane ({event})")
+    return (f"{event}.x", f"{event}.z")
 
 
 def parse_sigmas(text: str) -> dict[str, float]:
@@ -69,16 +82,18 @@ def ellipse_scale(probability: float) -> float:
 
 @dataclass(frozen=True)
 class Dispersion:
-    """The linearised dispersion of the landing point.
+    """The linearised dispersion of an event's point (x, z) on the ground plane.
 
     Attributes
     ----------
+    event : str
+        ``landing``, ``rest``, ``touchdown[2]``, ...
     parameters : tuple of str
     sigmas : numpy.ndarray
         Standard deviations (units of ``parameter_units``).
     parameter_units : tuple of str
     mean : numpy.ndarray
-        Nominal landing point (x, z) in m.
+        Nominal point (x, z) in m.
     jacobian : numpy.ndarray
         (2, n) d(x, z)/d parameter (m per unit).
     covariance : numpy.ndarray
@@ -87,6 +102,7 @@ class Dispersion:
         The analysis it came from (nominal trajectory included).
     """
 
+    event: str
     parameters: tuple[str, ...]
     sigmas: np.ndarray
     parameter_units: tuple[str, ...]
@@ -116,10 +132,11 @@ class Dispersion:
         """JSON-ready form."""
         axes, angle = self.ellipse(probability)
         return {
+            "event": self.event,
             "parameters": list(self.parameters),
             "sigmas": [float(s) for s in self.sigmas],
             "parameter_units": list(self.parameter_units),
-            "landing": [float(v) for v in self.mean],
+            "point": [float(v) for v in self.mean],
             "covariance": [[float(v) for v in row] for row in self.covariance],
             "std": [float(math.sqrt(self.covariance[i, i])) for i in range(2)],
             "correlation": float(self.covariance[0, 1] / math.sqrt(self.covariance[0, 0] * self.covariance[1, 1]))
@@ -129,8 +146,8 @@ class Dispersion:
         }
 
 
-def dispersion_from_result(result: SensitivityResult, sigmas: Mapping[str, float]) -> Dispersion:
-    """The dispersion from an analysis that has the landing outputs and the sigma parameters."""
+def dispersion_from_result(result: SensitivityResult, sigmas: Mapping[str, float], event: str = "landing") -> Dispersion:
+    """The dispersion of ``event`` from an analysis that has its x and z outputs and the sigma parameters."""
     missing = [n for n in sigmas if n not in result.parameters]
     if missing:
         raise ParameterError(
@@ -138,11 +155,16 @@ def dispersion_from_result(result: SensitivityResult, sigmas: Mapping[str, float
         )
     if not sigmas:
         raise ParameterError("give at least one standard deviation (e.g. v0=0.5)")
-    rows = [result.outputs.index(o) for o in LANDING_OUTPUTS]
+    outputs = ground_point_outputs(event)
+    absent = [o for o in outputs if o not in result.outputs]
+    if absent:
+        raise ParameterError(f"the analysis has no {', '.join(absent)}; add it to the outputs")
+    rows = [result.outputs.index(o) for o in outputs]
     cols = [result.parameters.index(n) for n in sigmas]
     jacobian = result.jacobian[np.ix_(rows, cols)]
     s = np.array(list(sigmas.values()), dtype=float)
     return Dispersion(
+        event=event,
         parameters=tuple(sigmas),
         sigmas=s,
         parameter_units=tuple(result.parameter_units[c] for c in cols),
@@ -153,8 +175,10 @@ def dispersion_from_result(result: SensitivityResult, sigmas: Mapping[str, float
     )
 
 
-def landing_dispersion(scenario: Scenario, sigmas: Mapping[str, float], tolerance: float = 1e-12) -> Dispersion:
-    """Linearised covariance of the landing point for independent parameter errors.
+def landing_dispersion(
+    scenario: Scenario, sigmas: Mapping[str, float], tolerance: float = 1e-12, event: str = "landing"
+) -> Dispersion:
+    """Linearised covariance of the landing point (or ``event``'s) for independent parameter errors.
 
     Parameters
     ----------
@@ -165,6 +189,8 @@ def landing_dispersion(scenario: Scenario, sigmas: Mapping[str, float], toleranc
         takes it (``v0`` in m/s, ``theta``/``beta`` in degrees, ...).
     tolerance : float
         Integrator tolerance of the derivative graph.
+    event : str
+        Whose point: ``landing`` (the first touchdown), ``rest``, ``touchdown[2]``, ...
 
     Returns
     -------
@@ -173,12 +199,12 @@ def landing_dispersion(scenario: Scenario, sigmas: Mapping[str, float], toleranc
     for name, sigma in sigmas.items():
         if not (math.isfinite(sigma) and sigma >= 0):
             raise ParameterError(f"sigma of {name} must be a finite number >= 0, got {sigma!r}")
-    analysis = SensitivityAnalysis(scenario, list(sigmas), list(LANDING_OUTPUTS), tolerance=tolerance)
-    return dispersion_from_result(analysis.run(), sigmas)
+    analysis = SensitivityAnalysis(scenario, list(sigmas), list(ground_point_outputs(event)), tolerance=tolerance)
+    return dispersion_from_result(analysis.run(), sigmas, event)
 
 
 def dispersion_figure(dispersion: Dispersion, path: str | Path, samples: np.ndarray | None = None) -> Path:
-    """The 1-sigma and 95 % dispersion ellipses on the 120 m x 90 m pitch, with the ground track.
+    """The 1-sigma and 95 % dispersion ellipses on the 120 m x 90 m pitch, with the ground track up to the event.
 
     The kick spot (origin) is the middle of one goal line, as in
     :func:`soccer_casadi.plots.pitch_figure`.
@@ -189,32 +215,33 @@ def dispersion_figure(dispersion: Dispersion, path: str | Path, samples: np.ndar
     path : str or Path
         PNG file to write.
     samples : numpy.ndarray, optional
-        (N, 2) landing points (x, z) of sampled kicks, drawn as dots.
+        (N, 2) points (x, z) of sampled kicks, drawn as dots.
     """
     from .plots import PITCH_LENGTH, PITCH_WIDTH, _save, plt
 
     fig, (whole, close) = plt.subplots(1, 2, figsize=(15, 6), gridspec_kw={"width_ratios": [1.35, 1]})
     track = dispersion.result.trajectory
-    landing_time = dispersion.result.trajectory.landing.t
-    flight = track.t <= landing_time
+    request = parse_output(f"{dispersion.event}.t")
+    event_time = track.events_of(request.kind)[request.occurrence - 1].t
+    before = track.t <= event_time
     sigma_text = ", ".join(
         f"{n} {s:g} {u}" for n, s, u in zip(dispersion.parameters, dispersion.sigmas, dispersion.parameter_units)
     )
     for ax in (whole, close):
         _draw_pitch(ax, PITCH_LENGTH, PITCH_WIDTH)
-        ax.plot(track.position[flight, 0], track.position[flight, 2], color="tab:blue", lw=1.2, label="nominal flight (ground track)")
+        ax.plot(track.position[before, 0], track.position[before, 2], color="tab:blue", lw=1.2, label="nominal kick (ground track)")
         if samples is not None:
             ax.plot(samples[:, 0], samples[:, 1], ".", ms=2, color="0.35", label=f"{len(samples)} sampled kicks")
         for probability, style, label in ((1 - math.exp(-0.5), "--", "1-sigma ellipse (39 %)"), (0.95, "-", "95 % ellipse")):
             points = dispersion.ellipse_points(probability)
             ax.plot(points[:, 0], points[:, 1], style, color="tab:red", lw=1.5, label=label)
-        ax.plot(*dispersion.mean, "x", color="tab:red", ms=8, label="nominal landing")
+        ax.plot(*dispersion.mean, "x", color="tab:red", ms=8, label=f"nominal {dispersion.event}")
         ax.set_aspect("equal")
         ax.set_xlabel("x along the pitch (m)")
         ax.set_ylabel("z across the pitch (m)")
     half = PITCH_WIDTH / 2
     whole.set(xlim=(-5, PITCH_LENGTH + 5), ylim=(-half - 5, half + 5))
-    whole.set_title("landing dispersion on the 120 m x 90 m pitch\n(kick spot: middle of the goal line)")
+    whole.set_title(f"{dispersion.event} dispersion on the 120 m x 90 m pitch\n(kick spot: middle of the goal line)")
     axes, angle = dispersion.ellipse(0.95)
     reach = max(3.0 * axes[0], 1.0)
     close.set(xlim=(dispersion.mean[0] - reach, dispersion.mean[0] + reach),

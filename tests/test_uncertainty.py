@@ -36,7 +36,7 @@ def monte_carlo():
         settings=Settings(dt=5.0, t_end=10.0),
     )
     analysis = SensitivityAnalysis(scenario, list(SIGMAS), list(LANDING_OUTPUTS))
-    dispersion = dispersion_from_result(analysis.run(), SIGMAS)
+    dispersion = dispersion_from_result(analysis.run(), SIGMAS, "landing")
     rng = np.random.default_rng(20261214)
     deltas = rng.standard_normal((SAMPLES, len(SIGMAS))) * np.array(list(SIGMAS.values()))
     landings = np.array([analysis.outputs_of(analysis.simulate(analysis.inputs.nominal + d)) for d in deltas])
@@ -134,3 +134,22 @@ def test_cli_sigma_reports_the_covariance_of_its_own_jacobian(capsys, tmp_path):
     assert np.array(report["uncertainty"]["covariance"]) == pytest.approx(C, rel=1e-12)
     assert report["uncertainty"]["ellipse"]["probability"] == 0.95
     assert plot.stat().st_size > 20_000
+
+
+def test_cli_dispersion_of_the_rest_point(capsys, tmp_path):
+    plot = tmp_path / "rest.png"
+    argv = ["sensitivity", "--drag", "paper", "--ground", "grass", "--t-end", "30", "--parameters", "v0",
+            "--outputs", "rest.x", "--sigma", "v0=0.3", "--dispersion-of", "rest", "--json", "--dispersion-plot", str(plot)]
+    assert main(argv) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["outputs"] == ["rest.x", "rest.z"]
+    J = np.array(report["jacobian"])[:, 0]
+    assert report["uncertainty"]["event"] == "rest"
+    assert np.array(report["uncertainty"]["covariance"]) == pytest.approx(0.09 * np.outer(J, J), rel=1e-12)
+    assert plot.stat().st_size > 20_000
+
+
+def test_cli_dispersion_of_a_missing_event_says_why(capsys):
+    argv = ["sensitivity", "--drag", "paper", "--ground", "none", "--sigma", "v0=0.3", "--dispersion-of", "rest", "--json"]
+    assert main(argv) == 2
+    assert "has no rest number 1" in capsys.readouterr().err

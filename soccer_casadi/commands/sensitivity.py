@@ -37,7 +37,8 @@ def register(parser: argparse.ArgumentParser) -> None:
         "field t, x, y, z, vx, ..., wz or range (e.g. landing.x,touchdown[2].t,plane_x=40.y); "
         "default: apex, landing and rest",
     )
-    what.add_argument("--sigma", metavar="NAME=S,...", help="standard deviations (units as the CLI takes them), e.g. v0=0.5,theta=1,beta=1: adds the linearised landing covariance")
+    what.add_argument("--sigma", metavar="NAME=S,...", help="standard deviations (units as the CLI takes them), e.g. v0=0.5,theta=1,beta=1: adds the linearised covariance of the landing point")
+    what.add_argument("--dispersion-of", metavar="EVENT", default="landing", help="whose point the --sigma covariance is of: landing (default), rest, touchdown[2], ...")
     what.add_argument("--check", action="store_true", help="also compute central differences of re-simulations and report the largest difference")
     what.add_argument("--tolerance", type=float, default=1e-12, help="integrator tolerance of the derivative graph (default 1e-12)")
     out = parser.add_argument_group("output")
@@ -90,7 +91,7 @@ def elasticity_figure(result: SensitivityResult, path: str) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..uncertainty import LANDING_OUTPUTS, dispersion_figure, dispersion_from_result, parse_sigmas
+    from ..uncertainty import dispersion_figure, dispersion_from_result, ground_point_outputs, parse_sigmas
 
     scenario = scenario_from_args(args)
     parameters = _names(args.parameters, "--parameters")
@@ -98,16 +99,16 @@ def run(args: argparse.Namespace) -> int:
     sigmas = parse_sigmas(args.sigma) if args.sigma is not None else None
     if sigmas is None and args.dispersion_plot:
         raise UsageError("--dispersion-plot needs --sigma (the standard deviations of the kick parameters)")
+    point = ground_point_outputs(args.dispersion_of)
     if sigmas is not None:
         if parameters is not None:
             parameters += [n for n in sigmas if n not in parameters]
         if outputs is not None:
-            outputs += [o for o in LANDING_OUTPUTS if o not in outputs]
+            outputs += [o for o in point if o not in outputs]
     analysis = SensitivityAnalysis(scenario, parameters, outputs, tolerance=args.tolerance)
-    if sigmas is not None:
-        for o in LANDING_OUTPUTS:
-            if o not in (r.name for r in analysis.requests):
-                raise UsageError("--sigma needs the landing point; the default outputs have it")
+    if sigmas is not None and any(o not in (r.name for r in analysis.requests) for o in point):
+        analysis.check_available(point)  # says why, if the kick has no such event
+        raise UsageError(f"--sigma needs {' and '.join(point)}: add them to --outputs")
     print(
         f"soccer sensitivity: {len(analysis.requests)} outputs x {len(analysis.inputs.names)} parameters "
         f"through {sum(s.guard is not None for s in analysis.segments)} events ...",
@@ -125,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
             "max_abs_difference": float(np.max(np.abs(difference))),
             "max_scaled_difference": float(np.max(np.abs(scaled))),
         }
-    dispersion = dispersion_from_result(result, sigmas) if sigmas is not None else None
+    dispersion = dispersion_from_result(result, sigmas, args.dispersion_of) if sigmas is not None else None
     if dispersion is not None:
         report["uncertainty"] = dispersion.as_dict()
     plot = args.plot or (None if args.json else DEFAULT_PLOT)
@@ -149,7 +150,7 @@ def run(args: argparse.Namespace) -> int:
         u = report["uncertainty"]
         axes, angle = dispersion.ellipse(0.95)
         print(
-            f"landing   ({u['landing'][0]:.3f}, {u['landing'][1]:.3f}) m  std x {u['std'][0]:.3f} m, z {u['std'][1]:.3f} m,"
+            f"{u['event']:<9} ({u['point'][0]:.3f}, {u['point'][1]:.3f}) m  std x {u['std'][0]:.3f} m, z {u['std'][1]:.3f} m,"
             f" 95 % ellipse {axes[0]:.3f} m x {axes[1]:.3f} m at {angle:.1f} deg"
         )
         if "dispersion_plot" in report:
