@@ -131,11 +131,8 @@ class InputMap:
         model = self.model
         kick = model.scenario.kick
         spin0 = kick.spin
-        out: dict[str, tuple[float, str]] = {
-            "v0": (kick.v0, "m/s"),
-            "theta": (kick.theta_deg, "deg"),
-            "beta": (kick.beta_deg, "deg"),
-        }
+        launch = {"v0": kick.v0, "theta": kick.theta_deg, "beta": kick.beta_deg}
+        out: dict[str, tuple[float, str]] = {name: (launch[name], unit) for name, unit in LAUNCH_INPUTS.items()}
         out.update({name: (float(w), "rad/s") for name, w in zip(SPIN_INPUTS, spin0)})
         layout = model.layout
         if all(k in layout.names for k in ("K_x", "K_y", "K_z")):
