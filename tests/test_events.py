@@ -5,6 +5,7 @@ import pytest
 
 from soccer_casadi import Air, Ground, Kick, Phase, Scenario, Settings, simulate
 from soccer_casadi.config import load_ground
+from soccer_casadi.kick import launch_velocity_of
 
 
 def _bouncing(ground: Ground, dt: float, v0=12.0, theta=40.0, t_end=120.0) -> Scenario:
@@ -132,3 +133,20 @@ def test_no_ground_stops_at_the_first_touchdown():
     assert [e.kind for e in trajectory.events] == ["apex", "touchdown"]
     assert trajectory.t[-1] == trajectory.landing.t
     assert trajectory.position[-1, 1] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_kick_phase_applies_the_average_impulsive_force():
+    """Sub-model 1 as a phase: P = m (v2 - v1) / dt for dt, then flight with v2 (Eqs. 2.1a-b)."""
+    kick = Kick(v0=20.0, theta_deg=30.0, beta_deg=30.0, duration=0.012)
+    trajectory = simulate(Scenario(kick=kick, settings=Settings(t_end=5.0, dt=0.001)))
+    assert [e.kind for e in trajectory.events] == ["kick_end", "apex", "touchdown"]
+    end = trajectory.events[0]
+    v2 = launch_velocity_of(kick)
+    assert end.t == pytest.approx(0.012, abs=1e-12)
+    np.testing.assert_allclose(end.velocity, v2, rtol=1e-9)
+    np.testing.assert_allclose(end.position, 0.5 * v2 * 0.012, rtol=1e-9)
+    during = trajectory.phase == Phase.KICK
+    assert during.sum() >= 10
+    np.testing.assert_allclose(trajectory.forces["kick"][during], np.tile(0.43 * v2 / 0.012, (during.sum(), 1)), rtol=1e-12)
+    assert np.linalg.norm(trajectory.forces["kick"][during][0]) == pytest.approx(0.43 * 20.0 / 0.012, rel=1e-12)
+    assert np.all(trajectory.forces["kick"][~during] == 0.0)
