@@ -124,10 +124,6 @@ class Trajectory:
         start = self.state[0, 0:3]
         return math.hypot(event.position[0] - start[0], event.position[2] - start[2])
 
-    def at(self, time: float) -> np.ndarray:
-        """State at ``time`` (s) interpolated linearly between samples (for reading, not events)."""
-        return np.array([np.interp(time, self.t, self.state[:, i]) for i in range(self.state.shape[1])])
-
     def summary(self) -> dict:
         """JSON-ready summary: apex, landing, rest and the event list."""
         out: dict = {}
