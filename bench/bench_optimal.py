@@ -17,7 +17,8 @@ Measured in one process, medians of repeated runs:
 
 Ratios are printed against the SciPy time measured in the same run; the
 machine is shared, so absolute times vary with its load and the ratios are
-the numbers to compare. Run: ``python3 bench/bench_optimal.py``.
+the numbers to compare. Run: ``python3 bench/bench_optimal.py`` (wall time)
+or ``BENCH_CLOCK=cpu python3 bench/bench_optimal.py`` (process CPU time).
 """
 
 from __future__ import annotations
@@ -44,12 +45,17 @@ OBSTACLE = (9.15, 2.0)
 REPEATS = int(os.environ.get("BENCH_REPEATS", "15"))
 
 
+#: Clock of the measurements: wall time by default; BENCH_CLOCK=cpu takes the process CPU
+#: time, which a loaded shared machine disturbs less (IPOPT runs in this one thread).
+CLOCK = time.process_time if os.environ.get("BENCH_CLOCK") == "cpu" else time.perf_counter
+
+
 def median_time(run, repeats: int = REPEATS) -> tuple[float, object]:
     times, result = [], None
     for _ in range(repeats):
-        began = time.perf_counter()
+        began = CLOCK()
         result = run()
-        times.append(time.perf_counter() - began)
+        times.append(CLOCK() - began)
     return statistics.median(times), result
 
 
@@ -111,15 +117,16 @@ def ipopt_floor():
 
 
 def main() -> None:
-    print(f"target {np.round(TARGET, 4).tolist()} m over x = {OBSTACLE[0]} m at >= {OBSTACLE[1]} m; {REPEATS} repeats, medians")
+    clock = "process CPU time" if CLOCK is time.process_time else "wall time"
+    print(f"target {np.round(TARGET, 4).tolist()} m over x = {OBSTACLE[0]} m at >= {OBSTACLE[1]} m; {REPEATS} repeats, medians of {clock}")
     scipy_time, scipy_result = median_time(scipy_shooting, max(3, REPEATS // 5))
     print(f"SciPy SLSQP + solve_ivp: {scipy_time * 1e3:9.2f} ms  v0 = {scipy_result.x[0]:.8f} m/s  ({scipy_result.message}, nfev {scipy_result.nfev})")
     floor_time, _ = median_time(ipopt_floor(), 50)
     print(f"IPOPT floor (2 variables, 1 constraint, 6 iterations): {floor_time * 1e3:.2f} ms")
     rows = []
     methods = (
-        ("N=10 MX (no expand)", MultipleShooting(N=10, expand=False)),
-        ("N=10 SX (expand)", MultipleShooting(N=10, expand=True)),
+        ("N=10x1 MX (no expand)", MultipleShooting(N=10, substeps=1, expand=False)),
+        ("N=10x1 SX (expand)", MultipleShooting(N=10, substeps=1, expand=True)),
         ("N=5x2 MX (no expand)", MultipleShooting(N=5, substeps=2, expand=False)),
         ("N=5x2 SX (expand)", MultipleShooting(N=5, substeps=2, expand=True)),
     )
@@ -131,9 +138,9 @@ def main() -> None:
         moved = [TargetProblem(SCENARIO, TARGET + np.array([0.0, 0.0, 0.01 * (i + 1)]), over=[OBSTACLE]) for i in range(REPEATS)]
         warm_times = []
         for candidate in moved:
-            began = time.perf_counter()
+            began = CLOCK()
             warm = candidate.solve(method=method, warm_start=previous, verify=False)
-            warm_times.append(time.perf_counter() - began)
+            warm_times.append(CLOCK() - began)
         warm_time = statistics.median(warm_times)
         verified = problem.solve(method=method, starts=(35.0,))
         rows.append((label, cold_time, built_time, warm_time, cold, warm, verified))
