@@ -31,6 +31,7 @@ without ending the step.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
@@ -148,6 +149,70 @@ def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> lis
     return functions
 
 
+#: Kicks advanced side by side by one lane step (:func:`lane_source`): one AVX2
+#: vector of doubles. Measured here (AMD EPYC, znver1, kick to touchdown, per
+#: CPU second): 4 lanes 710k kicks/s, 8 lanes 690k, 16 lanes 662k, scalar 442k.
+LANES = 4
+#: The phase advanced in lanes: FLIGHT, where a kick spends nearly all its steps.
+LANE_PHASE = Phase.FLIGHT
+
+#: C forms of operations that ``casadi.print_operator`` writes as CasADi helpers.
+_C_FORMS = {ca.OP_SQ: "({0}*{0})", ca.OP_TWICE: "(2.*{0})", ca.OP_SIGN: "(({0})>0 ? 1. : (({0})<0 ? -1. : 0.))"}
+#: Operations a lane step may contain: arithmetic, comparisons, logic, select and
+#: the math functions that gcc vectorises (or at least compiles) inside ``omp simd``.
+_LANE_OPS = {
+    ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQRT, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV,
+    ca.OP_FABS, ca.OP_FMIN, ca.OP_FMAX, ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_NOT, ca.OP_AND, ca.OP_OR,
+    ca.OP_IF_ELSE_ZERO, ca.OP_SIGN, ca.OP_COPYSIGN, ca.OP_EXP, ca.OP_LOG, ca.OP_POW, ca.OP_SIN, ca.OP_COS,
+    ca.OP_TANH, ca.OP_ATAN2, ca.OP_FLOOR, ca.OP_CEIL,
+}
+
+
+def _operation(op: int, operands: list[str]) -> str:
+    if op in _C_FORMS:
+        return _C_FORMS[op].format(*operands)
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    node = ca.SX.binary(op, a, b) if len(operands) == 2 else ca.SX.unary(op, a)
+    return ca.print_operator(node, operands)
+
+
+def lane_source(function: ca.Function, name: str) -> str | None:
+    """C of ``function`` applied to :data:`LANES` argument sets at once, or ``None`` if it cannot be.
+
+    Arguments and results are lane-major arrays (element ``i`` of lane ``l``
+    at ``[i * LANES + l]``); the body is the Function's own SX algorithm in
+    one ``omp simd`` loop over the lanes, so the compiler vectorises across
+    kicks. ``None`` if the algorithm has an operation outside the lane set.
+    """
+    arguments = [f"const double* restrict i{k}" for k in range(function.n_in())]
+    results = [f"double* restrict o{k}" for k in range(function.n_out())]
+    body = []
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        inputs, outputs = function.instruction_input(k), function.instruction_output(k)
+        if op == ca.OP_INPUT:
+            body.append(f"w{outputs[0]} = i{inputs[0]}[{inputs[1]} * SC_LANES + l];")
+        elif op == ca.OP_OUTPUT:
+            body.append(f"o{outputs[0]}[{outputs[1]} * SC_LANES + l] = w{inputs[0]};")
+        elif op == ca.OP_CONST:
+            value = function.instruction_constant(k)
+            literal = repr(value) if math.isfinite(value) else "NAN" if math.isnan(value) else f"{math.copysign(1, value):+.0f} * INFINITY"
+            body.append(f"w{outputs[0]} = {literal};")
+        elif op in _LANE_OPS:
+            body.append(f"w{outputs[0]} = {_operation(op, [f'w{i}' for i in inputs])};")
+        else:
+            return None
+    work = ", ".join(f"w{i}" for i in range(max(function.sz_w(), 1)))
+    return "\n".join(
+        [f"static void {name}({', '.join(arguments + results)}) {{",
+         "  #pragma omp simd",
+         "  for (int l = 0; l < SC_LANES; ++l) {",
+         f"    double {work};"]
+        + [f"    {line}" for line in body]
+        + ["  }", "}"]
+    ) + "\n"
+
+
 def _dispatch(model: HybridModel, integrated: list[PhaseModel]) -> str:
     """C tables and switch functions that route a phase code to its generated Functions."""
     max_guards = max(len(pm.guards) for pm in integrated)
@@ -237,4 +302,7 @@ def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6) -> 
             generator.add(function)
             work = max(work, function.sz_w())
     header = f"#define SC_SZ_W {max(work, 1)}\n"
+    lanes = lane_source(phase_functions(model, model.phases[LANE_PHASE], tableau)[0], "sc_lanes_adv")
+    if lanes is not None:
+        header += f"#define SC_LANES {LANES}\n#define SC_LANE_PHASE {int(LANE_PHASE)}\n" + lanes
     return generator.dump() + "\n" + header + _dispatch(model, integrated) + driver

@@ -410,102 +410,219 @@ static void sc_planes(sc_out* o, int phase, double t, const double* x, double h,
   }
 }
 
-static void sc_run_one(const double* x_init, int phase, const double* p, const double* h_max,
-                       double t_end, double dt, int n_grid, int max_events, sc_out* o) {
+/* ---- one kick's event loop, in resumable pieces ---- */
+
+typedef struct {
+  const double *x0, *p, *h_max, *planes;
+  const int* phase0;
+  long p_stride, plane_stride;
+  double t_end, dt;
+  int n_grid, max_events, n_planes;
+  double *landing, *apex, *rest, *final_state, *samples, *crossings;
+  int *counts, *final_phase, *status, *sample_phase;
+} sc_args;
+
+typedef struct {
+  const sc_args* a;
+  const double* p;
+  sc_out o;
+  double t, t_next, next_grid;
+  double x[SC_NX], xe[SC_NX];
+  double g0[SC_MAXG + 1], r0[SC_MAXG + 1];
+  int phase, grid_index, n_events, fresh, done, cur, have[2];
+  unsigned disarmed;
+  sc_jetv jets[2]; /* jets[cur] belongs to the step start */
   double w[SC_SZ_W];
-  double x[SC_NX], x1[SC_NX], xe[SC_NX], xp[SC_NX];
-  double g0[SC_MAXG + 1], r0[SC_MAXG + 1], g1[SC_MAXG + 1], r1[SC_MAXG + 1];
-  sc_jetv jets[2];
-  int have[2] = {0, 0}, cur = 0; /* jets[cur] belongs to the step start */
-  double nan = NAN;
-  for (int i = 0; i < 4; ++i) o->landing[i] = o->apex[i] = o->rest[i] = nan;
-  for (int i = 0; i < 4 * o->n_planes; ++i) o->crossings[i] = nan;
-  memset(o->counts, 0, SC_NKINDS * sizeof(int));
-  *o->status = SC_OK;
-  memcpy(x, x_init, sizeof(x));
-  double t = 0.0;
-  int grid_index = 1, n_events = 0, fresh = 1;
-  unsigned disarmed = 0u;
-  sc_sample(o, n_grid, 0, x, phase);
-  while (t < t_end && phase != SC_PHASE_REST) {
-    int ng = sc_ng[phase], dense = sc_dense[phase];
-    int fire = -1;
-    double t_fire = t;
-    if (fresh) {
-      fresh = 0;
-      have[cur] = 0;
-      sc_guards(phase, t, x, p, g0, r0, w);
-      for (int j = 0; j < ng; ++j) {
-        if (!((disarmed >> j) & 1u) && g0[j] <= 0.0 && r0[j] < 0.0) { fire = j; break; }
-      }
-      if (fire >= 0) memcpy(xe, x, sizeof(x));
-    }
-    if (fire < 0) {
-      double t_next = t + h_max[phase];
-      double next_grid = INFINITY;
-      if (dt > 0.0) {
-        next_grid = grid_index * dt;
-        while (next_grid <= t + 1e-12 * fmax(1.0, t)) { ++grid_index; next_grid = grid_index * dt; }
-        if (next_grid < t_next) t_next = next_grid;
-      }
-      for (int j = 0; j < ng; ++j) {
-        if (dense && sc_passive[phase][j]) continue; /* located on the dense output, never stepped over */
-        if (g0[j] > 0.0 && r0[j] < 0.0 && !((disarmed >> j) & 1u)) {
-          double reach = t + SC_GUARD_REACH * g0[j] / -r0[j];
-          if (reach < t_next) t_next = reach;
-        }
-      }
-      if (t_end < t_next) t_next = t_end;
-      double h = t_next - t, s_end = 1.0;
-      sc_advance(phase, t, x, p, h, x1, g1, r1, w);
-      have[1 - cur] = 0;
-      if (dense) {
-        sc_dense_span span = {phase, t, h, x, x1, p, &jets[cur], &jets[1 - cur], &have[cur], &have[1 - cur], w};
-        int n_passive = 0;
-        fire = sc_dense_events(&span, ng, g0, r0, g1, r1, &disarmed, o, &n_passive, &s_end, xe);
-        n_events += n_passive;
-        if (n_events > max_events) { *o->status = SC_RUNAWAY; break; }
-      } else {
-        sc_span span = {phase, t, x, p, w};
-        double tau = 0.0;
-        fire = sc_first_crossing(&span, ng, g0, r0, x1, g1, r1, disarmed, h, &tau, xe);
-        if (fire >= 0) s_end = tau / h;
-      }
-      if (o->n_planes) sc_planes(o, phase, t, x, s_end * h, fire >= 0 ? xe : x1, p, w);
-      if (fire < 0) {
-        int finite = 1;
-        for (int i = 0; i < SC_NX; ++i) finite &= isfinite(x1[i]);
-        if (!finite) { *o->status = SC_NOT_FINITE; break; }
-        for (int j = 0; j < ng; ++j) if (g1[j] > 0.0) disarmed &= ~(1u << j);
-        t = t_next;
-        memcpy(x, x1, sizeof(x));
-        memcpy(g0, g1, sizeof(g1));
-        memcpy(r0, r1, sizeof(r1));
-        cur = 1 - cur;
-        if (dt > 0.0 && fabs(t - next_grid) <= 1e-12 * fmax(1.0, t)) {
-          sc_sample(o, n_grid, grid_index, x, phase);
-        }
-        continue;
-      }
-      t_fire = t + s_end * h;
-    }
-    /* fire guard `fire` at t_fire with state xe */
-    int code = sc_reset(phase, fire, t_fire, xe, p, xp, w);
-    int kind = (code == SC_PHASE_ROLL && phase != SC_PHASE_ROLL) ? SC_KIND_ROLLING : sc_kind[phase][fire];
-    sc_count(o, kind, t_fire, xe);
-    t = t_fire;
-    fresh = 1;
-    if (++n_events > max_events) { *o->status = SC_RUNAWAY; memcpy(x, xe, sizeof(x)); break; }
-    if (code == SC_STOP) { memcpy(x, xe, sizeof(x)); break; }
-    if (code < 0 || code > SC_PHASE_REST) { *o->status = SC_BAD_RESET; memcpy(x, xe, sizeof(x)); break; }
-    disarmed = sc_switching[phase][fire] ? 0u : (1u << fire);
-    phase = code;
-    memcpy(x, xp, sizeof(x));
-  }
-  o->final_state[0] = t;
-  memcpy(o->final_state + 1, x, sizeof(x));
-  *o->final_phase = phase;
+} sc_kick;
+
+static void sc_load(sc_kick* k, const sc_args* a, long i) {
+  k->a = a;
+  k->p = a->p + a->p_stride * i;
+  sc_out o = {a->landing + 4 * i, a->apex + 4 * i, a->rest + 4 * i, a->counts + SC_NKINDS * i,
+              a->final_state + (SC_NX + 1) * i, a->final_phase + i, a->status + i,
+              a->samples ? a->samples + (size_t) i * a->n_grid * SC_NX : 0,
+              a->sample_phase ? a->sample_phase + (size_t) i * a->n_grid : 0,
+              a->planes + a->plane_stride * i, a->crossings + (size_t) 4 * a->n_planes * i, a->n_planes};
+  k->o = o;
+  for (int j = 0; j < 4; ++j) o.landing[j] = o.apex[j] = o.rest[j] = NAN;
+  for (int j = 0; j < 4 * o.n_planes; ++j) o.crossings[j] = NAN;
+  memset(o.counts, 0, SC_NKINDS * sizeof(int));
+  *o.status = SC_OK;
+  memcpy(k->x, a->x0 + SC_NX * i, sizeof(k->x));
+  k->phase = a->phase0[i];
+  k->t = 0.0;
+  k->grid_index = 1;
+  k->n_events = 0;
+  k->fresh = 1;
+  k->done = 0;
+  k->cur = 0;
+  k->have[0] = k->have[1] = 0;
+  k->disarmed = 0u;
+  sc_sample(&k->o, a->n_grid, 0, k->x, k->phase);
 }
+
+static void sc_end(sc_kick* k, int status) {
+  if (status != SC_OK) *k->o.status = status;
+  k->o.final_state[0] = k->t;
+  memcpy(k->o.final_state + 1, k->x, sizeof(k->x));
+  *k->o.final_phase = k->phase;
+  k->done = 1;
+}
+
+/* fire guard j at t_fire with the state k->xe */
+static void sc_fire(sc_kick* k, int j, double t_fire) {
+  double xp[SC_NX];
+  int phase = k->phase;
+  int code = sc_reset(phase, j, t_fire, k->xe, k->p, xp, k->w);
+  int kind = (code == SC_PHASE_ROLL && phase != SC_PHASE_ROLL) ? SC_KIND_ROLLING : sc_kind[phase][j];
+  sc_count(&k->o, kind, t_fire, k->xe);
+  k->t = t_fire;
+  k->fresh = 1;
+  int status = ++k->n_events > k->a->max_events ? SC_RUNAWAY
+             : (code != SC_STOP && (code < 0 || code > SC_PHASE_REST)) ? SC_BAD_RESET : SC_OK;
+  if (status != SC_OK || code == SC_STOP) {
+    memcpy(k->x, k->xe, sizeof(k->x));
+    sc_end(k, status);
+    return;
+  }
+  k->disarmed = sc_switching[phase][j] ? 0u : (1u << j);
+  k->phase = code;
+  memcpy(k->x, xp, sizeof(k->x));
+}
+
+/* the next step: returns 1 if the step (t, t_next] is to be advanced, 0 if an
+   event fired at once or the kick ended */
+static int sc_plan(sc_kick* k) {
+  const sc_args* a = k->a;
+  if (!(k->t < a->t_end && k->phase != SC_PHASE_REST)) { sc_end(k, SC_OK); return 0; }
+  int phase = k->phase, ng = sc_ng[phase], dense = sc_dense[phase];
+  if (k->fresh) {
+    k->fresh = 0;
+    k->have[k->cur] = 0;
+    sc_guards(phase, k->t, k->x, k->p, k->g0, k->r0, k->w);
+    for (int j = 0; j < ng; ++j) {
+      if (!((k->disarmed >> j) & 1u) && k->g0[j] <= 0.0 && k->r0[j] < 0.0) {
+        memcpy(k->xe, k->x, sizeof(k->x));
+        sc_fire(k, j, k->t);
+        return 0;
+      }
+    }
+  }
+  double t = k->t, t_next = t + a->h_max[phase];
+  k->next_grid = INFINITY;
+  if (a->dt > 0.0) {
+    k->next_grid = k->grid_index * a->dt;
+    while (k->next_grid <= t + 1e-12 * fmax(1.0, t)) { ++k->grid_index; k->next_grid = k->grid_index * a->dt; }
+    if (k->next_grid < t_next) t_next = k->next_grid;
+  }
+  for (int j = 0; j < ng; ++j) {
+    if (dense && sc_passive[phase][j]) continue; /* located on the dense output, never stepped over */
+    if (k->g0[j] > 0.0 && k->r0[j] < 0.0 && !((k->disarmed >> j) & 1u)) {
+      double reach = t + SC_GUARD_REACH * k->g0[j] / -k->r0[j];
+      if (reach < t_next) t_next = reach;
+    }
+  }
+  k->t_next = a->t_end < t_next ? a->t_end : t_next;
+  return 1;
+}
+
+/* finish the planned step from its end state x1 and guard values and rates g1, r1 */
+static void sc_complete(sc_kick* k, const double* x1, const double* g1, const double* r1) {
+  int phase = k->phase, ng = sc_ng[phase], fire;
+  double h = k->t_next - k->t, s_end = 1.0;
+  k->have[1 - k->cur] = 0;
+  if (sc_dense[phase]) {
+    sc_dense_span span = {phase, k->t, h, k->x, x1, k->p, &k->jets[k->cur], &k->jets[1 - k->cur],
+                          &k->have[k->cur], &k->have[1 - k->cur], k->w};
+    int n_passive = 0;
+    fire = sc_dense_events(&span, ng, k->g0, k->r0, g1, r1, &k->disarmed, &k->o, &n_passive, &s_end, k->xe);
+    k->n_events += n_passive;
+    if (k->n_events > k->a->max_events) { sc_end(k, SC_RUNAWAY); return; }
+  } else {
+    sc_span span = {phase, k->t, k->x, k->p, k->w};
+    double tau = 0.0;
+    fire = sc_first_crossing(&span, ng, k->g0, k->r0, x1, g1, r1, k->disarmed, h, &tau, k->xe);
+    if (fire >= 0) s_end = tau / h;
+  }
+  if (k->o.n_planes) sc_planes(&k->o, phase, k->t, k->x, s_end * h, fire >= 0 ? k->xe : x1, k->p, k->w);
+  if (fire >= 0) { sc_fire(k, fire, k->t + s_end * h); return; }
+  int finite = 1;
+  for (int i = 0; i < SC_NX; ++i) finite &= isfinite(x1[i]);
+  if (!finite) { sc_end(k, SC_NOT_FINITE); return; }
+  for (int j = 0; j < ng; ++j) if (g1[j] > 0.0) k->disarmed &= ~(1u << j);
+  k->t = k->t_next;
+  memcpy(k->x, x1, sizeof(k->x));
+  memcpy(k->g0, g1, ng * sizeof(double));
+  memcpy(k->r0, r1, ng * sizeof(double));
+  k->cur = 1 - k->cur;
+  if (k->a->dt > 0.0 && fabs(k->t - k->next_grid) <= 1e-12 * fmax(1.0, k->t)) {
+    sc_sample(&k->o, k->a->n_grid, k->grid_index, k->x, phase);
+  }
+}
+
+/* one planned step advanced by the scalar generated code */
+static void sc_step_scalar(sc_kick* k) {
+  double x1[SC_NX], g1[SC_MAXG + 1], r1[SC_MAXG + 1];
+  sc_advance(k->phase, k->t, k->x, k->p, k->t_next - k->t, x1, g1, r1, k->w);
+  sc_complete(k, x1, g1, r1);
+}
+
+#ifdef SC_LANES
+/* kicks i0..i1-1, SC_LANES at a time: every kick in SC_LANE_PHASE is advanced
+   by one vectorised lane step with the others; a lane whose kick is in any
+   other phase runs it by the scalar code until it is back or done, and a lane
+   whose kick is done takes the next kick */
+static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
+  double T[SC_LANES], H[SC_LANES], X[SC_NX * SC_LANES], P[SC_NP * SC_LANES];
+  double X1[SC_NX * SC_LANES], G1[SC_MAXG * SC_LANES], R1[SC_MAXG * SC_LANES];
+  double x1[SC_NX], g1[SC_MAXG + 1], r1[SC_MAXG + 1];
+  int live[SC_LANES] = {0};
+  long next = i0;
+  memset(X, 0, sizeof(X));
+  memset(P, 0, sizeof(P));
+  for (;;) {
+    unsigned ready = 0u;
+    for (int l = 0; l < SC_LANES; ++l) {
+      sc_kick* k = &lanes[l];
+      for (;;) {
+        if (!live[l] || k->done) {
+          if (next >= i1) { live[l] = 0; break; }
+          sc_load(k, a, next++);
+          for (int i = 0; i < SC_NP; ++i) P[i * SC_LANES + l] = k->p[i];
+          live[l] = 1;
+        }
+        if (!sc_plan(k)) continue;
+        if (k->phase == SC_LANE_PHASE) { ready |= 1u << l; break; }
+        sc_step_scalar(k);
+      }
+    }
+    if (!ready) return;
+    for (int l = 0; l < SC_LANES; ++l) {
+      if (!((ready >> l) & 1u)) { T[l] = 0.0; H[l] = 0.0; continue; }
+      T[l] = lanes[l].t;
+      H[l] = lanes[l].t_next - lanes[l].t;
+      for (int i = 0; i < SC_NX; ++i) X[i * SC_LANES + l] = lanes[l].x[i];
+    }
+    sc_lanes_adv(T, X, P, H, X1, G1, R1);
+    for (int l = 0; l < SC_LANES; ++l) {
+      if (!((ready >> l) & 1u)) continue;
+      for (int i = 0; i < SC_NX; ++i) x1[i] = X1[i * SC_LANES + l];
+      for (int j = 0; j < sc_ng[SC_LANE_PHASE]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
+      sc_complete(&lanes[l], x1, g1, r1);
+    }
+  }
+}
+#else
+static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* kick) {
+  for (long i = i0; i < i1; ++i) {
+    sc_load(kick, a, i);
+    while (!kick->done) if (sc_plan(kick)) sc_step_scalar(kick);
+  }
+}
+#define SC_LANES 1
+#endif
+
+#define SC_BLOCK 64
 
 CASADI_SYMBOL_EXPORT int sc_batch(long n, const double* x0, const int* phase0, const double* p, long p_stride,
                                   const double* h_max, double t_end, double dt, int n_grid, int max_events,
@@ -513,17 +630,22 @@ CASADI_SYMBOL_EXPORT int sc_batch(long n, const double* x0, const int* phase0, c
                                   double* final_state, int* final_phase, int* status,
                                   double* samples, int* sample_phase,
                                   int n_planes, const double* planes, long plane_stride, double* crossings) {
+  sc_args a = {x0, p, h_max, planes, phase0, p_stride, plane_stride, t_end, dt, n_grid, max_events, n_planes,
+               landing, apex, rest, final_state, samples, crossings, counts, final_phase, status, sample_phase};
+  long n_blocks = (n + SC_BLOCK - 1) / SC_BLOCK;
 #ifdef _OPENMP
   if (n_threads > 0) omp_set_num_threads(n_threads);
-  #pragma omp parallel for schedule(dynamic, 64)
+  #pragma omp parallel
 #endif
-  for (long i = 0; i < n; ++i) {
-    sc_out o = {landing + 4 * i, apex + 4 * i, rest + 4 * i, counts + SC_NKINDS * i,
-                final_state + (SC_NX + 1) * i, final_phase + i, status + i,
-                samples ? samples + (size_t) i * n_grid * SC_NX : 0,
-                sample_phase ? sample_phase + (size_t) i * n_grid : 0,
-                planes + plane_stride * i, crossings + (size_t) 4 * n_planes * i, n_planes};
-    sc_run_one(x0 + SC_NX * i, phase0[i], p + p_stride * i, h_max, t_end, dt, n_grid, max_events, &o);
+  {
+    sc_kick lanes[SC_LANES];
+#ifdef _OPENMP
+    #pragma omp for schedule(dynamic, 1)
+#endif
+    for (long b = 0; b < n_blocks; ++b) {
+      long i0 = b * SC_BLOCK, i1 = i0 + SC_BLOCK < n ? i0 + SC_BLOCK : n;
+      sc_run_block(&a, i0, i1, lanes);
+    }
   }
   return 0;
 }
