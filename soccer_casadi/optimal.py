@@ -163,6 +163,8 @@ class KickSolution:
     notes : list of str
     trajectory : Trajectory or None
         The exact re-simulation.
+    details : dict
+        Problem-specific facts for the JSON (the free kick's route, ...).
     raw : list
         The solver's outputs, usable as a warm start.
     """
@@ -181,6 +183,7 @@ class KickSolution:
     verified: dict = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     trajectory: Trajectory | None = None
+    details: dict = field(default_factory=dict)
     raw: list = field(default_factory=list, repr=False)
     _dynamics: PhaseDynamics | None = field(default=None, repr=False)
     _p: np.ndarray | None = field(default=None, repr=False)
@@ -239,6 +242,7 @@ class KickSolution:
             "solver": self.solver.as_dict(),
             "starts": self.starts,
             "chosen_start": self.chosen_start,
+            **self.details,
             "notes": self.notes,
         }
 
@@ -312,6 +316,10 @@ class FlightProblem:
             raise ParameterError(
                 "kick duration > 0: the kick-speed problems start in flight; use the kick-force (pass) problem "
                 "for a kick phase, or set the kick duration to 0"
+            )
+        if any(scenario.kick.spin) or any(scenario.kick.lever_arm):
+            raise ParameterError(
+                "the launch spin is decided by the optimiser (bounded by max spin); leave the kick's spin and lever arm at zero"
             )
         self.scenario = scenario
         self.bounds = bounds or KickBounds()

@@ -285,7 +285,7 @@ def solve_free_kick(
         return (not sol.feasible, value)
 
     problem_won, best = min(outcomes, key=rank)
-    best = replace(best, notes=list(best.notes))
+    best = replace(best, notes=list(best.notes), details={**best.details, "route": problem_won.route})
     best.notes.append(f"route: {problem_won.route} the wall")
     for candidate, sol in outcomes:
         state = "feasible" if sol.feasible else f"infeasible ({sol.solver.status})"

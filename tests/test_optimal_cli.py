@@ -49,7 +49,7 @@ def test_free_kick_writes_its_figure(tmp_path, capsys):
     assert main([*argv, *FAST]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["verified"]["in_goal"]["holds"]
-    assert "route: over the wall" in result["notes"]
+    assert result["route"] == "over" and "route: over the wall" in result["notes"]
     assert figure.stat().st_size > 10_000
 
 

@@ -201,3 +201,8 @@ def test_warm_start_from_a_neighbouring_solution_converges_to_the_same_optimum()
     assert warm.feasible
     assert warm.v0 == pytest.approx(cold.v0, rel=1e-8)
     assert warm.solver.iterations < cold.solver.iterations
+
+
+def test_a_given_launch_spin_is_not_silently_replaced():
+    with pytest.raises(ParameterError, match="spin is decided by the optimiser"):
+        TargetProblem(NO_GROUND.replace(kick=Kick(spin=(0.0, 10.0, 0.0))), (20.0, 0.0, 0.0))
