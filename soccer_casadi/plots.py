@@ -26,7 +26,8 @@ PHASE_COLOURS = {Phase.KICK: "tab:red", Phase.FLIGHT: "tab:blue", Phase.CONTACT:
 SPEED_STYLES = ("-.", ":", "--", "-")
 
 
-def _save(fig, path: str | Path) -> Path:
+def save_figure(fig, path: str | Path) -> Path:
+    """Write ``fig`` as a PNG at ``path`` (creating folders), close it, return the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
@@ -64,7 +65,7 @@ def trajectory_figure(trajectory: Trajectory, path: str | Path) -> Path:
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
     fig.suptitle(_title(trajectory))
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _title(trajectory: Trajectory) -> str:
@@ -91,7 +92,7 @@ def validation_figure(validation, path: str | Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(f"Validation: H = {validation.height:.2f} m, R = {validation.range:.2f} m, landing at {validation.landing_t:.3f} s")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def displacements_figure(trajectories: Sequence[Trajectory], speeds: Sequence[float], path: str | Path) -> Path:
@@ -107,7 +108,7 @@ def displacements_figure(trajectories: Sequence[Trajectory], speeds: Sequence[fl
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     fig.suptitle("Red dots: exact apex and touchdown")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def height_range_figure(rows, path: str | Path) -> Path:
@@ -123,7 +124,7 @@ def height_range_figure(rows, path: str | Path) -> Path:
     for ax in (ax_h, ax_r):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def points_figure(rows, path: str | Path) -> Path:
@@ -151,7 +152,7 @@ def points_figure(rows, path: str | Path) -> Path:
     hr.set(xlabel="R_H (m)", ylabel="H (m)", title="Fig. 15: max height H against its range R_H (Eq. 4.8)")
     for ax in (line, hr):
         ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def impulse_figure(forces: Sequence[tuple[float, float]], contact_time: float, printed: Sequence[float], path: str | Path) -> Path:
@@ -163,7 +164,7 @@ def impulse_figure(forces: Sequence[tuple[float, float]], contact_time: float, p
     ax.set(xlabel="v0 (m/s)", ylabel="P (N)", title="Fig. 17: impulsive force against v0")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def drag_figure(trajectories: Sequence[Trajectory], speeds: Sequence[float], path: str | Path) -> Path:
@@ -176,7 +177,7 @@ def drag_figure(trajectories: Sequence[Trajectory], speeds: Sequence[float], pat
         ax.set(xlabel="t (s)", ylabel=f"F_{name} (N)", title=f"Fig. 19{'abc'['xyz'.index(name)]}: air resistance along {name}")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def pitch_figure(trajectories: Sequence[Trajectory], labels: Sequence[str], path: str | Path, arrows: int = 7) -> Path:
@@ -217,4 +218,4 @@ def pitch_figure(trajectories: Sequence[Trajectory], labels: Sequence[str], path
     close.set_box_aspect((1.0, 0.65, 0.45))
     close.set_title(f"close view; red arrows: air resistance (labelled in N for {labels[-1]})")
     close.legend(fontsize=8, loc="upper left")
-    return _save(fig, path)
+    return save_figure(fig, path)

@@ -55,7 +55,7 @@ from .components import STOP, Phase
 from .hybrid import NX, STATE_NAMES, HybridModel
 from .kick import velocity_components
 from .params import ParameterError, Scenario
-from .simulate import Simulator, _build_stepper
+from .simulate import Simulator, phase_stepper
 from .trajectory import Trajectory
 
 #: Parameters of the launch (initial state), with their units.
@@ -710,7 +710,7 @@ def segment_integrator(model: HybridModel, phase: Phase, rtol: float, atol: floa
 
     Differentiable (CVODES/IDAS forward sensitivities), so it can sit in an MX graph.
     """
-    advance = _build_stepper(model, model.phases[phase], rtol, atol).advance_function
+    advance = phase_stepper(model, model.phases[phase], rtol, atol).advance_function
     X, P, T0, H = (ca.MX.sym(n, advance.size1_in(i)) for i, n in enumerate(("x", "p", "t0", "h")))
     return ca.Function(f"segment_{phase.name.lower()}", [X, P, T0, H], [advance(X, P, T0, H)[0]])
 

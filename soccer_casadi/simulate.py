@@ -45,8 +45,18 @@ class SimulationError(RuntimeError):
 
 
 @dataclass
-class _Stepper:
-    """One phase: integrate over a span and evaluate all its guards and their rates."""
+class PhaseStepper:
+    """One phase: integrate over a span and evaluate all its guards and their rates.
+
+    Attributes
+    ----------
+    phase_model : PhaseModel
+    advance_function : casadi.Function
+        ``(x, p, t0, h) -> (x(t0 + h), guard values, guard rates)``, differentiable
+        (CVODES/IDAS forward sensitivities).
+    guards : casadi.Function
+        ``(t, x, p) -> (guard values, guard rates)``.
+    """
 
     phase_model: PhaseModel
     advance_function: ca.Function
@@ -69,7 +79,21 @@ class _Stepper:
         return np.asarray(values, dtype=float).reshape(-1), np.asarray(rates, dtype=float).reshape(-1)
 
 
-def _build_stepper(model: HybridModel, pm: PhaseModel, rtol: float, atol: float) -> _Stepper:
+def phase_stepper(
+    model: HybridModel, pm: PhaseModel, rtol: float, atol: float, options: dict | None = None
+) -> PhaseStepper:
+    """The time-scaled integrator of one phase with its guards, as a :class:`PhaseStepper`.
+
+    Parameters
+    ----------
+    model : HybridModel
+    pm : PhaseModel
+        The phase to integrate.
+    rtol, atol : float
+        Integrator tolerances.
+    options : dict, optional
+        Extra CasADi integrator options (e.g. ``{"quad_err_con": True}``).
+    """
     dae = pm.dae
     tau = ca.SX.sym("tau")
     t0 = ca.SX.sym("t0")
@@ -88,6 +112,7 @@ def _build_stepper(model: HybridModel, pm: PhaseModel, rtol: float, atol: float)
         # Adams is the accurate choice for these non-stiff phases (measured: 4x
         # smaller global error than BDF at the same tolerance on a vacuum flight).
         opts["linear_multistep_method"] = "adams"
+    opts.update(options or {})
     integrator = ca.integrator(f"step_{pm.phase.name.lower()}", plugin, scaled, 0.0, 1.0, opts)
     t, x, p = model.t, model.x, model.p
     guards = ca.Function(
@@ -105,7 +130,7 @@ def _build_stepper(model: HybridModel, pm: PhaseModel, rtol: float, atol: float)
     xf = integrator(**call)["xf"]
     values, rates = guards(T0 + H, xf, P)
     advance = ca.Function(f"advance_{pm.phase.name.lower()}", [X, P, T0, H], [xf, values, rates])
-    return _Stepper(pm, advance, guards)
+    return PhaseStepper(pm, advance, guards)
 
 
 class Simulator:
@@ -122,7 +147,7 @@ class Simulator:
         self.model = model
         self._grip = ca.Function("grip", [model.x, model.p], [model.rolling_reset()]) if model.has_ground else None
         self._steppers = {
-            phase: _build_stepper(model, pm, rtol, atol)
+            phase: phase_stepper(model, pm, rtol, atol)
             for phase, pm in model.phases.items()
             if phase != Phase.REST
         }
@@ -271,7 +296,7 @@ class _Run:
                 return j
         return None
 
-    def first_crossing(self, stepper: _Stepper, t0, x0, h, start, end, disarmed):
+    def first_crossing(self, stepper: PhaseStepper, t0, x0, h, start, end, disarmed):
         """The earliest guard crossing in (0, h]: (guard index, tau, state) or None."""
         (g0, r0), (g1, r1) = start, end
         best = None

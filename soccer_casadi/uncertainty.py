@@ -217,7 +217,7 @@ def dispersion_figure(dispersion: Dispersion, path: str | Path, samples: np.ndar
     samples : numpy.ndarray, optional
         (N, 2) points (x, z) of sampled kicks, drawn as dots.
     """
-    from .plots import PITCH_LENGTH, PITCH_WIDTH, _save, plt
+    from .plots import PITCH_LENGTH, PITCH_WIDTH, plt, save_figure
 
     fig, (whole, close) = plt.subplots(1, 2, figsize=(15, 6), gridspec_kw={"width_ratios": [1.35, 1]})
     track = dispersion.result.trajectory
@@ -248,7 +248,7 @@ def dispersion_figure(dispersion: Dispersion, path: str | Path, samples: np.ndar
               ylim=(dispersion.mean[1] - reach, dispersion.mean[1] + reach))
     close.set_title(f"close view: 95 % semi-axes {axes[0]:.2f} m x {axes[1]:.2f} m at {angle:.1f} deg\nsigma: {sigma_text}")
     close.legend(fontsize=8, loc="best")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _draw_pitch(ax, length: float, width: float) -> None:

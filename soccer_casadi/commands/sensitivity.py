@@ -72,7 +72,7 @@ def _table(result: SensitivityResult) -> str:
 
 def elasticity_figure(result: SensitivityResult, path: str) -> str:
     """Heat map of the elasticities (p/y) dy/dp, grey where undefined (y = 0 or p = 0); returns the path."""
-    from ..plots import _save, plt
+    from ..plots import plt, save_figure
 
     e = result.elasticities()
     fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(result.outputs), 1.2 + 0.38 * len(result.parameters)))
@@ -87,7 +87,7 @@ def elasticity_figure(result: SensitivityResult, path: str) -> str:
                 ax.text(i, j, f"{e[i, j]:.2f}", ha="center", va="center", fontsize=6)
     fig.colorbar(image, ax=ax, label="elasticity (p/y) dy/dp: % change of y per % of p")
     ax.set_title("normalised sensitivities (grey: y = 0 or p = 0, elasticity undefined)", fontsize=9)
-    return str(_save(fig, path))
+    return str(save_figure(fig, path))
 
 
 def run(args: argparse.Namespace) -> int:
