@@ -6,13 +6,13 @@ CONTACT phase (bounce, and skid)
     (lift-off) when N would turn negative, or when y returns to 0. Coulomb
     friction acts at the contact point r_c = (0, -r, 0) against its slip
     velocity u = v_t + w x r_c: F_t = -mu N u / sqrt(u.u + eps^2) (regularised
-    with eps = 1 mm/s so the force stays smooth; for |u| >> eps it is mu N), with
+    with eps = 1 cm/s so the force stays smooth; for |u| >> eps it is mu N), with
     the torque r_c x F_t, so friction slows the skid and changes the spin.
     The contact patch (radius a = sqrt(2 r delta) for the deflection delta = -y)
     also resists spin about the vertical: the twisting moment of full Coulomb
     slip over a Hertzian pressure distribution, M = (3 pi / 16) mu N a
     (Johnson 1985, Contact Mechanics, Sec. 7.4; Lubkin 1951), regularised in
-    w_y with 0.1 rad/s and scaled by ``pivot_friction`` (1 = that moment, 0 = off).
+    w_y with 1 rad/s and scaled by ``pivot_friction`` (1 = that moment, 0 = off).
     A ball whose bouncing has died out but that still slips stays in CONTACT,
     resting on the spring and skidding, until its slip falls below
     ``grip_speed``; then it rolls.
@@ -36,9 +36,9 @@ from .params import Ball, Ground
 #: Regularisation of the ground speed (m/s) in the rolling-resistance direction.
 ROLL_SPEED_EPSILON = 1e-9
 #: Regularisation of the slip speed (m/s) in the Coulomb friction direction.
-FRICTION_SLIP_EPSILON = 1e-3
+FRICTION_SLIP_EPSILON = 1e-2
 #: Regularisation of the spin about the vertical (rad/s) in the pivot-friction moment.
-PIVOT_SPIN_EPSILON = 0.1
+PIVOT_SPIN_EPSILON = 1.0
 #: Regularisation of the contact patch radius (m), keeping its derivative finite at zero deflection.
 PATCH_RADIUS_EPSILON = 1e-4
 #: Twisting moment of full slip over a Hertzian contact: M = HERTZ_PIVOT_FACTOR mu N a.

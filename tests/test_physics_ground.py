@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from soccer_casadi.components import Phase
 from soccer_casadi.hybrid import HybridModel
@@ -40,6 +41,12 @@ def test_backspin_becomes_a_forward_skid_then_a_roll():
     assert rolling.t == pytest.approx(u0 / (mu * g * (1 + 1 / f)), rel=0.01)
     roll_speed = (vx0 - f * r * wz0) / (1 + f)
     assert rolling.velocity[0] == pytest.approx(roll_speed, abs=TURF.grip_speed)
+    # After the switch (which projects the last few cm/s of slip the same way) the ball rolls at
+    # exactly that speed: friction and the normal force act at the contact point, so the skid
+    # conserves angular momentum about it.
+    after = np.flatnonzero((trajectory.t == rolling.t) & (trajectory.phase == int(Phase.ROLL)))[0]
+    assert trajectory.velocity[after, 0] == pytest.approx(roll_speed, rel=1e-7)
+    assert trajectory.spin[after, 2] == pytest.approx(-roll_speed / r, rel=1e-7)
     assert rolling.spin[2] < 0  # the backspin has turned into forward rotation
     assert rolling.phase_before == Phase.CONTACT and rolling.phase_after == Phase.ROLL
     assert trajectory.rest is not None and trajectory.rest.position[0] > 0
@@ -104,8 +111,12 @@ def test_the_contact_patch_brakes_spin_about_the_vertical_as_hertz_says():
     patch = np.sqrt(BALL.diameter * weight / TURF.stiffness + 1e-4**2)
     moment = 3 * np.pi / 16 * TURF.friction * weight * patch
     inertia = BALL.inertia_factor * BALL.mass * BALL.radius**2
-    expected = 20.0 - moment / inertia * trajectory.t
-    np.testing.assert_allclose(trajectory.spin[:, 1], expected, rtol=1e-4)
+    # w_y' = -(M / I) w_y / sqrt(w_y^2 + eps^2) (regularised with eps = 1 rad/s), by SciPy
+    rate = moment / inertia
+    expected = solve_ivp(lambda _, w: -rate * w / np.sqrt(w**2 + 1.0), (0.0, trajectory.t[-1]), [20.0],
+                         t_eval=trajectory.t, rtol=1e-12, atol=1e-12).y[0]
+    np.testing.assert_allclose(trajectory.spin[:, 1], expected, rtol=1e-6)
+    assert expected[-1] == pytest.approx(20.0 - rate * trajectory.t[-1], rel=2e-3)  # nearly linear
     assert trajectory.spin[-1, 1] < 19.0
 
 
