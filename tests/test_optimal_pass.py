@@ -68,3 +68,16 @@ def test_contact_time_defaults_to_the_papers():
 def test_bad_passes_raise_one_line_errors(scenario, target, time, message):
     with pytest.raises(ParameterError, match=message):
         KickForceProblem(scenario, target, time)
+
+
+def test_off_centre_kick_round_trip_includes_the_spin_it_gives():
+    # A lever arm of 3 cm below the centre: the foot's torque r x F spins the ball (backspin), whose Magnus
+    # lift changes the flight. The inverse problem runs the same KICK and FLIGHT phases, so it must recover P.
+    kick = Kick(v0=22.0, theta_deg=20.0, beta_deg=10.0, duration=PAPER_CONTACT_TIME, lever_arm=(0.0, -0.03, 0.0))
+    scenario = Scenario(ground=Ground(name="none"), kick=kick)
+    landing = simulate(scenario).landing
+    solution = KickForceProblem(scenario, (landing.position[0], 0.0, landing.position[2]), landing.t).solve()
+    expected = impulse_force(scenario.ball.mass, (0, 0, 0), launch_velocity_of(kick), PAPER_CONTACT_TIME)
+    assert solution.feasible
+    assert np.allclose(solution.force, expected, rtol=1e-4)
+    assert solution.launch_state[8] > 10.0  # the ball left with backspin about +z
