@@ -267,14 +267,20 @@ class TrajectoryFit:
 
     # -- the model of the observations -----------------------------------------
     def _initial_function(self) -> ca.Function:
-        """``theta -> (state at t_0 (9,), parameter vector of the dynamics)``."""
+        """``(theta, nominal p, known spin) -> (state at t_0 (9,), parameter vector of the dynamics)``."""
         theta = ca.SX.sym("theta", len(self.names))
+        nominal = ca.SX.sym("p", self.model.p.numel())
+        known_spin = ca.SX.sym("w", 3)
         velocity = velocity_components(theta[3], theta[4], theta[5])
         n_spin = 3 if self.fit_spin else 0
-        spin = theta[6:9] if self.fit_spin else ca.DM(self.known_spin)
+        spin = theta[6:9] if self.fit_spin else known_spin
         x0 = ca.vertcat(theta[0:3], velocity, spin)
-        p = ca.vertcat(ca.DM(self.model.layout.values()), theta[6 + n_spin :])
-        return ca.Function("initial", [theta], [x0, p])
+        p = ca.vertcat(nominal, theta[6 + n_spin :])
+        return ca.Function("initial", [theta, nominal, known_spin], [x0, p])
+
+    def _initial(self, theta):
+        """State at t_0 and parameter vector for ``theta`` with this scenario's numbers."""
+        return self._initial_function()(theta, self.model.layout.values(), self.known_spin)
 
     def predict(self, result: "FitResult") -> np.ndarray:
         """Fitted positions (n, 3) at the observation times (m)."""
@@ -285,7 +291,7 @@ class TrajectoryFit:
     def _predict_function(self) -> ca.Function:
         """``theta -> predicted positions (3, n)`` by the RK4 steps chained through the observation times."""
         theta = ca.SX.sym("theta", len(self.names))
-        x0, p = self._initial_function()(theta)
+        x0, p = self._initial(theta)
         moving, constant = list(self.dynamics.moving), list(self.dynamics.constant)
         xc = x0[constant] if constant else ca.SX(0, 1)
         step = self.dynamics.interval(self.substeps)
@@ -302,7 +308,8 @@ class TrajectoryFit:
         opti = ca.Opti()
         theta = opti.variable(len(self.names))
         observed = opti.parameter(3, len(self.observations.t))
-        x0, p = self._initial_function()(theta)
+        nominal, known_spin = opti.parameter(self.model.p.numel()), opti.parameter(3)
+        x0, p = self._initial_function()(theta, nominal, known_spin)
         moving, constant = list(self.dynamics.moving), list(self.dynamics.constant)
         n = len(self.observations.t)
         X = opti.variable(len(moving), n)
@@ -316,7 +323,7 @@ class TrajectoryFit:
         residual = X[0:3, :] - observed
         opti.minimize(ca.sumsqr(residual))
         opti.solver("ipopt", {"expand": True, "print_time": verbose}, {} if verbose else dict(QUIET_IPOPT))
-        function = opti.to_function("fit", [observed, theta, X], [theta, X, opti.f])
+        function = opti.to_function("fit", [observed, nominal, known_spin, theta, X], [theta, X, opti.f])
         return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - began)
 
     def _guess(self) -> tuple[np.ndarray, np.ndarray]:
@@ -336,7 +343,7 @@ class TrajectoryFit:
 
     def _predict_states(self, theta: np.ndarray) -> np.ndarray:
         """Moving-state nodes (n_moving, n) of the RK4 prediction for ``theta``."""
-        x0, p = (np.asarray(v).reshape(-1) for v in self._initial_function()(theta))
+        x0, p = (np.asarray(v).reshape(-1) for v in self._initial(theta))
         xm, xc = self.dynamics.split(x0)
         step = self.dynamics.interval(self.substeps)
         t = self.observations.t
@@ -351,7 +358,8 @@ class TrajectoryFit:
         key = ("fit", self.dynamics.signature, self.names, self.substeps, tuple(np.round(self.observations.t, 12)), verbose)
         solver, built = compiled(key, lambda: self._build(verbose))
         theta0, nodes0 = self._guess()
-        out, report = solver.call([self.observations.position.T, theta0, nodes0], built)
+        fixed = [self.observations.position.T, self.model.layout.values(), self.known_spin]
+        out, report = solver.call([*fixed, theta0, nodes0], built)
         theta = np.asarray(out[0]).reshape(-1)
         predict = self._predict_function()
         jacobian = np.asarray(ca.Function("J", [predict.sx_in(0)], [ca.jacobian(ca.vec(predict(predict.sx_in(0))), predict.sx_in(0))])(theta))
@@ -401,7 +409,7 @@ class TrajectoryFit:
         fitted : numpy.ndarray
             (n, 3) RK4 positions at the observation times (m).
         """
-        t, x0 = self.observations.t, np.asarray(self._initial_function()(theta)[0]).reshape(-1)
+        t, x0 = self.observations.t, np.asarray(self._initial(theta)[0]).reshape(-1)
         if t[0] != 0.0 and not self.dynamics.autonomous:
             return {"exact_vs_fit": {"holds": False, "reason": "time-dependent model and t0 != 0: shift the times to start at 0"}}
         factors = dict(zip([SCALE_FORCES[s] for s in self.scales], theta[len(theta) - len(self.scales) :]))

@@ -160,3 +160,14 @@ def test_data_with_a_bounce_fail_the_airborne_check(tmp_path, capsys):
     assert main(["fit", str(path), "--ground", "grass", "--spin", "0,0,0", "--json"]) == 1
     out = json.loads(capsys.readouterr().out)
     assert not out["verified"]["airborne"]["holds"]
+
+
+def test_a_cached_solver_takes_the_new_scenarios_numbers():
+    # Same structure and times, different C_d: the second fit must use its own C_d (no stale numbers in the cache).
+    thin = NO_GROUND.replace(air=Air(cd=0.15))
+    flight = _truth_flight(thin, 25.0, 20.0, 5.0)
+    observations = Observations(flight.t, flight.position)
+    TrajectoryFit(NO_GROUND, observations, fit_spin=False).solve()
+    result = TrajectoryFit(thin, observations, fit_spin=False).solve()
+    assert result.estimate("v0")[0] == pytest.approx(25.0, abs=1e-4)
+    assert result.residual_rms < 1e-5
