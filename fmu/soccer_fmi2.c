@@ -135,7 +135,7 @@ void fmi2FreeInstance(fmi2Component c) {
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     CHECK("fmi2SetupExperiment", M_INSTANTIATED);
-    (void)toleranceDefined, (void)tolerance;
+    if (toleranceDefined && sc_set_tolerance(inst, tolerance) != SC_OK) return fmi2Error;
     if (stopTimeDefined && stopTime < startTime) {
         sc_log(inst, SC_ERROR, "logStatusError", "stop time %g s is before the start time %g s", stopTime, startTime);
         return fmi2Error;

@@ -182,7 +182,7 @@ void fmi3FreeInstance(fmi3Instance instance) { free(instance); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     CHECK("fmi3EnterInitializationMode", M_INSTANTIATED);
-    (void)toleranceDefined, (void)tolerance;
+    if (toleranceDefined && sc_set_tolerance(inst, tolerance) != SC_OK) return fmi3Error;
     if (!isfinite(startTime) || (stopTimeDefined && !(stopTime >= startTime))) {
         sc_log(inst, SC_ERROR, "logStatusError", "start time %g s and stop time %g s are not a valid interval",
                startTime, stopTime);

@@ -29,6 +29,17 @@ void sc_defaults(SoccerInstance *inst) {
     memcpy(s->x, SM_POSITION_START, sizeof s->position_start);
     memcpy(s->p, SM_P_NOMINAL, sizeof s->p);
     s->phase = SM_FLIGHT;
+    s->tolerance = SOLVER_TOL;
+}
+
+ScStatus sc_set_tolerance(SoccerInstance *inst, double tolerance) {
+    if (!(tolerance >= SOLVER_MIN_TOL && tolerance <= SOLVER_MAX_TOL)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "tolerance %g is outside [%g, %g]", tolerance, SOLVER_MIN_TOL,
+               SOLVER_MAX_TOL);
+        return SC_ERROR;
+    }
+    inst->s.tolerance = tolerance;
+    return SC_OK;
 }
 
 int sc_is_real_vr(unsigned vr) {

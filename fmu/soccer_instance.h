@@ -37,6 +37,7 @@ typedef struct {
     int disarmed[SM_NZ];  /* guards that fired without switching phase and are still <= 0 */
     int was_positive[SM_NZ];
     double h_solver;      /* last internal step size of the co-simulation solver (s) */
+    double tolerance;     /* relative and absolute tolerance of the co-simulation solver */
     double start_time, stop_time;
     int stop_time_defined;
     double last_successful_time;
@@ -59,6 +60,10 @@ typedef struct {
 
 void sc_defaults(SoccerInstance *inst);
 void sc_log(SoccerInstance *inst, ScStatus status, const char *category, const char *format, ...);
+
+/* The co-simulation solver's tolerance as the importer asks for it (must lie in
+ * [SOLVER_MIN_TOL, SOLVER_MAX_TOL]); without one the solver uses SOLVER_TOL. */
+ScStatus sc_set_tolerance(SoccerInstance *inst, double tolerance);
 
 /* Values by value reference. */
 ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value);

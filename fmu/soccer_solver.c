@@ -20,6 +20,7 @@ typedef struct {
     double x1[SM_NX];
     double cont[5][SM_NX]; /* dense output coefficients */
     const double *p;
+    double tol;
 } Step;
 
 /* One DOPRI step of size h from (t, x): x1, the error norm and the dense output. */
@@ -56,7 +57,7 @@ static int dopri_step(Step *st, const double *x, double t, double h, double *err
     if (sm_rhs(ph, t + h, st->x1, p, k7)) return 1;
     for (i = 0; i < SM_NX; i++) {
         double e = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i]);
-        double scale = SOLVER_TOL + SOLVER_TOL * fmax(fabs(x[i]), fabs(st->x1[i]));
+        double scale = st->tol + st->tol * fmax(fabs(x[i]), fabs(st->x1[i]));
         double ydiff = st->x1[i] - x[i], bspl = h * k1[i] - ydiff;
         sum += (e / scale) * (e / scale);
         st->cont[0][i] = x[i];
@@ -147,6 +148,7 @@ ScStatus solver_advance(SoccerInstance *inst, double t_end) {
     double h_max = SM_MAX_STEP[s->phase];
     st.phase = s->phase;
     st.p = s->p;
+    st.tol = s->tolerance;
     if (s->phase == SM_REST) {
         s->t = t_end;
         return SC_OK;

@@ -1,6 +1,6 @@
 /* The co-simulation solver: Dormand-Prince 5(4) with dense output and event location.
  *
- * Adaptive steps (relative and absolute tolerance SOLVER_TOL, at most the
+ * Adaptive steps (relative and absolute tolerance: the importer's, or SOLVER_TOL; at most the
  * phase's max step), and after every accepted step the guards of the phase
  * are checked with the rules of soccer_casadi/simulate.py:
  *   - an armed guard (positive at the step start, not disarmed) that is <= 0
@@ -21,6 +21,8 @@
 #include "soccer_instance.h"
 
 #define SOLVER_TOL 1e-10
+#define SOLVER_MIN_TOL 1e-14
+#define SOLVER_MAX_TOL 1e-2
 #define SOLVER_EVENT_TOL 1e-13
 
 /* Integrate from inst->s.t towards t_end; stops at t_end or just after the

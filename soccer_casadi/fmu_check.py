@@ -13,7 +13,7 @@ with like. For each interface and communication step:
 
 Model exchange is integrated by fmpy's CVode at :data:`ME_RELATIVE_TOLERANCE`
 (the importer's solver sets ME accuracy); co-simulation uses the FMU's own
-solver. A wind check feeds a constant wind through fmpy's ``input=`` and
+solver, asked for :data:`CS_TOLERANCE`. A wind check feeds a constant wind through fmpy's ``input=`` and
 compares with ``simulate`` given the same wind as parameters.
 """
 
@@ -42,6 +42,8 @@ POSITION_TOLERANCE = 1e-3
 #: output interval; at 1e-9 a bounce with spin (stiff pivot-friction moment) needs more within 100 ms,
 #: at 1e-8 it does not, and event times stay within ~2e-6 s of simulate.
 ME_RELATIVE_TOLERANCE = 1e-8
+#: Tolerance asked of the FMU's own co-simulation solver (its default when none is given).
+CS_TOLERANCE = 1e-10
 #: Communication steps / output intervals checked (s).
 CHECK_STEPS = (1e-3, 0.1)
 #: The constant wind of the wind check (m/s): a head-and-cross wind.
@@ -120,9 +122,10 @@ def run_fmu(fmu: str | Path, fmi_type: str, step: float, stop_time: float, wind:
     if wind:
         dtype = [("time", float)] + [(name, float) for name in wind]
         signals = np.array([(0.0, *wind.values()), (stop_time, *wind.values())], dtype=dtype)
+    tolerance = ME_RELATIVE_TOLERANCE if fmi_type == "ModelExchange" else CS_TOLERANCE
     return fmpy.simulate_fmu(
         str(fmu), fmi_type=fmi_type, stop_time=stop_time, output_interval=step, step_size=step,
-        relative_tolerance=ME_RELATIVE_TOLERANCE, output=OUTPUTS, input=signals,
+        relative_tolerance=tolerance, output=OUTPUTS, input=signals,
     )
 
 

@@ -47,6 +47,10 @@ LOG_CATEGORIES = {
     "logStatusError": "rejected calls and values (always reported unless switched off)",
 }
 
+#: DefaultExperiment tolerance: what importers use unless told otherwise, for their ME solver and
+#: (passed in fmi2SetupExperiment / fmi3EnterInitializationMode) for the FMU's co-simulation solver.
+#: 1e-8 keeps event times within ~1e-5 s of simulate and is robust for CVode on stiff bounces.
+DEFAULT_TOLERANCE = 1e-8
 MODEL_NAME = "SoccerBall"
 DESCRIPTION = "A kicked soccer ball in 3D (soccer-casadi hybrid model: kick, flight, contact, roll, rest)"
 
@@ -78,7 +82,8 @@ def _log_categories() -> ET.Element:
 
 
 def _experiment(stop_time: float) -> ET.Element:
-    return ET.Element("DefaultExperiment", startTime="0.0", stopTime=_number(stop_time), tolerance="1e-10")
+    return ET.Element("DefaultExperiment", startTime="0.0", stopTime=_number(stop_time),
+                      tolerance=_number(DEFAULT_TOLERANCE))
 
 
 def _root(version: str, guid_attribute: str, guid: str, extra: dict[str, str]) -> ET.Element:

@@ -23,7 +23,7 @@ from fmpy.validation import validate_fmu
 from soccer_casadi import config
 from soccer_casadi.cli import main
 from soccer_casadi.fmu_check import (
-    CHECK_WIND, EVENT_TIME_TOLERANCE, POSITION_TOLERANCE, compare, run_fmu,
+    CHECK_WIND, EVENT_TIME_TOLERANCE, OUTPUTS, POSITION_TOLERANCE, compare, run_fmu,
 )
 from soccer_casadi.fmu_export import PLATFORM_FOLDER, build_fmu, compile_sources, scenario_of_fmu
 from soccer_casadi.fmu_model_code import start_function
@@ -145,6 +145,21 @@ def test_structural_variants_agree_with_simulate(name, tmp_path):
     for fmi_type in ("CoSimulation", "ModelExchange"):
         agreement = compare(run_fmu(path, fmi_type, 0.1, scenario.settings.t_end), ref)
         assert agreement.passed, f"{fmi_type}: {agreement.describe()}"
+
+
+def test_co_simulation_honours_the_importers_tolerance(fmus):
+    """A looser tolerance is used (the results move) and stays accurate; the default experiment asks 1e-8."""
+    description = fmpy.read_model_description(str(fmus["bounces", 3]))
+    assert float(description.defaultExperiment.tolerance) == 1e-8
+    ref = reference("bounces", 0.1)
+    errors = {}
+    for tolerance in (1e-5, 1e-10):
+        result = fmpy.simulate_fmu(str(fmus["bounces", 3]), fmi_type="CoSimulation", output_interval=0.1,
+                                   stop_time=BOUNCES.settings.t_end, relative_tolerance=tolerance, output=OUTPUTS)
+        agreement = compare(result, ref)
+        assert agreement.passed, agreement.describe()
+        errors[tolerance] = agreement.position_error
+    assert errors[1e-5] > 10 * errors[1e-10]
 
 
 def test_co_simulation_locates_a_bounce_inside_a_long_step(fmus):

@@ -144,6 +144,12 @@ SCRIPT = textwrap.dedent(
     def case_derivative_with_respect_to_a_parameter(fmu):
         initialised(fmu).getDirectionalDerivative([vr["der(vx)"]], [vr["mass"]], [1.0])
 
+    def case_tolerance_out_of_range(fmu):
+        if version == 2:
+            fmu.setupExperiment(tolerance=-1e-6, startTime=0.0)
+        else:
+            fmu.enterInitializationMode(tolerance=-1e-6)
+
     def case_wrong_token(fmu):
         fresh(token="{00000000-0000-0000-0000-000000000000}")
 
@@ -189,6 +195,7 @@ EXPECTED_MESSAGE = {
     "me_nan_state": "not finite",
     "me_states_in_event_mode": "not allowed in the current state",
     "derivative_with_respect_to_a_parameter": "is not a state or an input",
+    "tolerance_out_of_range": "tolerance -1e-06 is outside",
     "wrong_token": "wrong",
 }
 
