@@ -586,6 +586,17 @@ class TargetProblem(FlightProblem):
         marks = np.concatenate([[self.start[0]], self.obstacles[:, 0], [self.target[0]]])
         return np.diff(marks) / (self.target[0] - self.start[0])
 
+    def figure(self, solution: KickSolution, path: str) -> None:
+        """Write side and top views of the re-simulated kick with the target and obstacles."""
+        from .optimal_plots import flight_figure
+
+        kick = solution.kick_dict()
+        title = (
+            f"least {self.objective_name}: v0 = {kick['v0']:.2f} m/s, theta = {kick['theta']:.2f} deg, "
+            f"beta = {kick['beta']:.2f} deg, flight {solution.flight_time:.3f} s"
+        )
+        flight_figure(solution.trajectory, self.target, self.obstacles, title, path, self.scenario.ball.radius)
+
     def _verify(self, solution: KickSolution, trajectory: Trajectory) -> dict:
         verified = {}
         T = solution.flight_time

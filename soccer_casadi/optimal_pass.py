@@ -235,6 +235,17 @@ class KickForceProblem:
         p[self.force_index] = solution.force
         return self._simulator.run(p=p, x0=self.start, t_end=self.arrival_time + 0.05, dt=min(self.scenario.settings.dt, 0.01))
 
+    def figure(self, solution: PassSolution, path: str) -> None:
+        """Write side and top views of the re-simulated pass with its target."""
+        from .optimal_plots import flight_figure
+
+        force = solution.as_dict()["force"]
+        title = (
+            f"pass: |P| = {force['magnitude']:.1f} N for {force['contact_time']:g} s "
+            f"(theta {force['theta']:.2f} deg, beta {force['beta']:.2f} deg), arrival {self.arrival_time:g} s"
+        )
+        flight_figure(solution.trajectory, self.target, np.zeros((0, 2)), title, path, self.scenario.ball.radius)
+
     def _verify(self, solution: PassSolution, trajectory: Trajectory) -> dict:
         error = float(np.linalg.norm(position_at(trajectory, self.arrival_time) - self.target))
         early = touchdowns_before(trajectory, self.arrival_time)

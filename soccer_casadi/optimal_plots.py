@@ -127,3 +127,43 @@ def fit_figure(observations, result, predicted: np.ndarray, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def flight_figure(trajectory, target, obstacles, title: str, path: str, radius: float) -> None:
+    """Side and top views of an optimal kick's exact re-simulation with its target and obstacles.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The exact-event re-simulation.
+    target : sequence of float
+        Target point (m).
+    obstacles : array of (X, H)
+        Planes x = X the centre passes at least H high (m).
+    title : str
+    path : str
+        PNG file to write.
+    radius : float
+        Ball radius (m): heights are drawn above the ground (y + r).
+    """
+    plt = _pyplot()
+    position = trajectory.position
+    fig, (side, top) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    side.plot(position[:, 0], position[:, 1] + radius, color="tab:blue", label="ball centre (exact re-simulation)")
+    side.axhline(0.0, color="0.4", lw=1)
+    for k, (x, h) in enumerate(obstacles):
+        side.plot([x, x], [0.0, h], color="tab:red", lw=4, label="obstacle: lowest point clears its top" if k == 0 else None)
+    side.plot([target[0]], [target[1] + radius], "*", color="k", ms=12, label="target")
+    side.set_ylabel("height of the centre above the ground (m)")
+    side.legend(fontsize=8)
+    top.plot(position[:, 0], position[:, 2], color="tab:blue")
+    top.plot([target[0]], [target[2]], "*", color="k", ms=12)
+    for x, _ in obstacles:
+        top.axvline(x, color="tab:red", lw=1)
+    top.set_xlabel("x along the pitch (m)")
+    top.set_ylabel("z across (m)")
+    top.invert_yaxis()
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -72,3 +72,14 @@ def test_bad_requests_exit_2_with_one_line(capsys, argv, message):
     err = capsys.readouterr().err
     assert message in err
     assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [["target", "--to", "20,0,-5", "--over", "9.15,6"], ["pass", "--to", "25,0,-10", "--time", "1.6"]],
+    ids=["target", "pass"],
+)
+def test_target_and_pass_write_their_figures(tmp_path, capsys, argv):
+    figure = tmp_path / "kick.png"
+    assert main(["optimize", *argv, "--plot", str(figure), *FAST]) == 0
+    assert figure.stat().st_size > 10_000

@@ -54,6 +54,7 @@ def register(parser: argparse.ArgumentParser) -> None:
         "--over", action="append", default=[], metavar="X,H", help="pass the plane x = X with the centre >= H (m); repeatable"
     )
     target.add_argument("--objective", default="speed", choices=("speed", "impulse", "time"), help="what to minimise")
+    target.add_argument("--plot", metavar="FILE.png", help="write side and top views of the kick")
     _kick_bounds_options(target, KickBounds())
     _common(target, "15,35,55")
     target.set_defaults(solve_problem=_target)
@@ -76,6 +77,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     kick = sub.add_parser("pass", help="the paper's inverse question: the kick force P that lands the ball at a point at a time")
     kick.add_argument("--to", required=True, metavar="X,Y,Z", help="point the ball's centre must reach (m)")
     kick.add_argument("--time", type=float, required=True, help="arrival time from the start of the kick (s)")
+    kick.add_argument("--plot", metavar="FILE.png", help="write side and top views of the pass")
     kick.add_argument("--max-force", type=float, default=DEFAULT_MAX_FORCE, help=f"bound on |P| (N, default {DEFAULT_MAX_FORCE:g})")
     _common(kick, None)
     kick.set_defaults(solve_problem=_pass)
