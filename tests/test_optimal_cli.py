@@ -65,6 +65,7 @@ def test_free_kick_writes_its_figure(tmp_path, capsys):
         (["freekick", "--distance", "8"], "behind the goal"),
         (["freekick", "--routes", "under"], "--routes takes"),
         (["pass", "--to", "20,0,0", "--time", "0.001"], "must exceed the contact time"),
+        (["target", "--to", "20,0,0", "--t-end", "5"], "--t-end has no use here"),
     ],
 )
 def test_bad_requests_exit_2_with_one_line(capsys, argv, message):

@@ -49,6 +49,9 @@ def run(args: argparse.Namespace) -> int:
     for attr, option in _ESTIMATED.items():
         if getattr(args, attr, None) is not None:
             raise UsageError(f"{option} is estimated from the observations; leave it out")
+    for attr, option in (("t_end", "--t-end"), ("dt", "--dt")):
+        if getattr(args, attr, None) is not None:
+            raise UsageError(f"{option} has no use here: the observations set the times; leave it out")
     scales = [s.strip() for s in args.scale.split(",") if s.strip()]
     unknown = [s for s in scales if s not in SCALE_FORCES]
     if unknown:

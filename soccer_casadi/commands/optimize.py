@@ -90,6 +90,9 @@ def _refuse_decided(args: argparse.Namespace) -> None:
     for attr, option in decided.items():
         if getattr(args, attr, None) is not None:
             raise UsageError(f"{option} is decided by the optimiser; leave it out")
+    for attr, option in (("t_end", "--t-end"), ("dt", "--dt")):
+        if getattr(args, attr, None) is not None:
+            raise UsageError(f"{option} has no use here: the re-simulation spans the flight, sampled at 0.01 s; leave it out")
 
 
 def _bounds(args: argparse.Namespace) -> KickBounds:
