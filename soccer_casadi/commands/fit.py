@@ -52,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
     for attr, option in (("t_end", "--t-end"), ("dt", "--dt")):
         if getattr(args, attr, None) is not None:
             raise UsageError(f"{option} has no use here: the observations set the times; leave it out")
+    for attr, option in (("kick_duration", "--kick-duration"), ("kick_profile", "--kick-profile"), ("lever_arm", "--lever-arm")):
+        if getattr(args, attr, None) is not None:
+            raise UsageError(f"{option} has no use here: the fit covers the flight after the kick; leave it out")
     scales = [s.strip() for s in args.scale.split(",") if s.strip()]
     unknown = [s for s in scales if s not in SCALE_FORCES]
     if unknown:
