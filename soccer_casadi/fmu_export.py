@@ -97,9 +97,21 @@ def compile_sources(source_dir: Path, output: Path, compiler: str | None = None,
 
 
 def scenario_json(scenario: Scenario) -> str:
-    """The scenario as JSON, in the section layout of the ``models/`` TOML files."""
+    """The scenario as JSON, in the section layout of the ``models/`` TOML files.
+
+    An air density that the standard atmosphere computed is left out (the file
+    format takes either a density or an altitude/temperature/pressure); it is
+    computed again, identically, when the scenario is read back.
+    """
     sections = {("simulation" if k == "settings" else k): v for k, v in dataclasses.asdict(scenario).items()}
+    if scenario.air.located:
+        del sections["air"]["density"]
     return json.dumps(sections, indent=1)
+
+
+def scenario_from_json(text: str, origin: str) -> Scenario:
+    """The scenario written by :func:`scenario_json`; ``origin`` names the source in error messages."""
+    return config.scenario_from_sections(json.loads(text), origin)
 
 
 def scenario_of_fmu(path: str | Path) -> Scenario:
@@ -113,7 +125,7 @@ def scenario_of_fmu(path: str | Path) -> Scenario:
         raise ParameterError(f"{path} is not an FMU (not a zip archive)") from None
     except KeyError:
         raise ParameterError(f"{path} has no {SCENARIO_RESOURCE}: it was not built by soccer fmu build") from None
-    return config.scenario_from_sections(json.loads(text), f"{path}:{SCENARIO_RESOURCE}")
+    return scenario_from_json(text, f"{path}:{SCENARIO_RESOURCE}")
 
 
 def _guid(*parts: str) -> str:

@@ -25,7 +25,9 @@ from soccer_casadi.cli import main
 from soccer_casadi.fmu_check import (
     CHECK_WIND, EVENT_TIME_TOLERANCE, OUTPUTS, POSITION_TOLERANCE, compare, run_fmu,
 )
-from soccer_casadi.fmu_export import PLATFORM_FOLDER, build_fmu, compile_sources, scenario_of_fmu
+from soccer_casadi.fmu_export import (
+    PLATFORM_FOLDER, build_fmu, compile_sources, scenario_from_json, scenario_json, scenario_of_fmu,
+)
 from soccer_casadi.fmu_model_code import start_function
 from soccer_casadi.fmu_variables import KICK_FORCE_PARAMETERS, WIND_PARAMETERS, fmu_interface
 from soccer_casadi.hybrid import HybridModel
@@ -62,6 +64,13 @@ def reference(name: str, step: float, **overrides: float):
         p = model.layout.values(**overrides)
         _references[key] = Simulator(model).run(p=p, t_end=SCENARIOS[name].settings.t_end, dt=step)
     return _references[key]
+
+
+@pytest.mark.parametrize("name", config.available("scenario"))
+def test_the_scenario_stored_in_an_fmu_reads_back_equal(name):
+    """Every shipped scenario file, and the variants below, survive the FMU's scenario.json."""
+    for scenario in [config.load_scenario(name), *VARIANTS.values()]:
+        assert scenario_from_json(scenario_json(scenario), name) == scenario
 
 
 def test_reference_kicks_are_what_they_claim():
