@@ -23,7 +23,7 @@ from pathlib import Path
 #: The compiler command; the source file and output are appended. gcc's znver1
 #: tuning prefers 128-bit vectors; the lane steps of the kernel are ~14 % faster
 #: with 256-bit ones on this machine.
-COMPILE_FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=256", "-fopenmp", "-fPIC", "-shared", "-fno-math-errno")
+COMPILE_FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=256", "-fopenmp", "-fPIC", "-fvisibility=hidden", "-shared", "-fno-math-errno")
 
 
 class BuildError(RuntimeError):

@@ -153,11 +153,22 @@ def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> lis
 #: vector of doubles. Measured here (AMD EPYC, znver1, kick to touchdown, per
 #: CPU second): 4 lanes 710k kicks/s, 8 lanes 690k, 16 lanes 662k, scalar 442k.
 LANES = 4
-#: The phase advanced in lanes: FLIGHT, where a kick spends nearly all its steps.
-LANE_PHASE = Phase.FLIGHT
 
-#: C forms of operations that ``casadi.print_operator`` writes as CasADi helpers.
-_C_FORMS = {ca.OP_SQ: "({0}*{0})", ca.OP_TWICE: "(2.*{0})", ca.OP_SIGN: "(({0})>0 ? 1. : (({0})<0 ? -1. : 0.))"}
+#: C forms of operations that ``casadi.print_operator`` writes as CasADi helpers,
+#: or in a form gcc cannot vectorise (the short-circuit && and || are control flow).
+_C_FORMS = {
+    ca.OP_SQ: "({0}*{0})", ca.OP_TWICE: "(2.*{0})", ca.OP_SIGN: "(({0})>0 ? 1. : (({0})<0 ? -1. : 0.))",
+    ca.OP_AND: "(double)((({0})!=0) & (({1})!=0))", ca.OP_OR: "(double)((({0})!=0) | (({1})!=0))",
+}
+#: gcc vectorises fmax/fmin (as maxpd/minpd) only under finite-math-only, and
+#: cannot if-convert a loop of a dozen selects instead (CONTACT's step). The lane
+#: steps are compiled so; they test nothing for NaN, and a kick whose state stops
+#: being finite is still caught by the event loop, compiled without it.
+_LANE_PRAGMAS = (
+    "#if defined(__GNUC__) && !defined(__clang__)\n#pragma GCC push_options\n"
+    "#pragma GCC optimize (\"finite-math-only\")\n#endif\n",
+    "#if defined(__GNUC__) && !defined(__clang__)\n#pragma GCC pop_options\n#endif\n",
+)
 #: Operations a lane step may contain: arithmetic, comparisons, logic, select and
 #: the math functions that gcc vectorises (or at least compiles) inside ``omp simd``.
 _LANE_OPS = {
@@ -211,6 +222,26 @@ def lane_source(function: ca.Function, name: str) -> str | None:
         + [f"    {line}" for line in body]
         + ["  }", "}"]
     ) + "\n"
+
+
+def _lanes(model: HybridModel, integrated: list[PhaseModel], tableau: Tableau) -> str:
+    """Lane steps of every phase whose step allows them, the table ``sc_laned`` and ``sc_lanes_adv``."""
+    sources, laned = [], set()
+    for pm in integrated:
+        source = lane_source(phase_functions(model, pm, tableau)[0], f"sc_lanes_adv_{int(pm.phase)}")
+        if source is not None:
+            sources.append(source)
+            laned.add(pm.phase)
+    if not laned:
+        return ""
+    lines = [f"#define SC_LANES {LANES}", _LANE_PRAGMAS[0], *sources, _LANE_PRAGMAS[1],
+             "static const int sc_laned[5] = {" + ", ".join(str(int(ph in laned)) for ph in Phase) + "};",
+             "static void sc_lanes_adv(int phase, const double* t, const double* x, const double* p, const double* h,",
+             "                         double* xn, double* g, double* r) {",
+             "  switch (phase) {"]
+    lines += [f"    case {int(ph)}: sc_lanes_adv_{int(ph)}(t, x, p, h, xn, g, r); break;" for ph in sorted(laned)]
+    lines += ["    default: break;", "  }", "}"]
+    return "\n".join(lines) + "\n"
 
 
 def _dispatch(model: HybridModel, integrated: list[PhaseModel]) -> str:
@@ -301,8 +332,5 @@ def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6) -> 
         for function in phase_functions(model, pm, tableau):
             generator.add(function)
             work = max(work, function.sz_w())
-    header = f"#define SC_SZ_W {max(work, 1)}\n"
-    lanes = lane_source(phase_functions(model, model.phases[LANE_PHASE], tableau)[0], "sc_lanes_adv")
-    if lanes is not None:
-        header += f"#define SC_LANES {LANES}\n#define SC_LANE_PHASE {int(LANE_PHASE)}\n" + lanes
+    header = f"#define SC_SZ_W {max(work, 1)}\n" + _lanes(model, integrated, tableau)
     return generator.dump() + "\n" + header + _dispatch(model, integrated) + driver

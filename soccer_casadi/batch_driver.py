@@ -46,6 +46,13 @@ DRIVER_SOURCE = r"""
 #include <omp.h>
 #endif
 
+/* the library is built with -fvisibility=hidden (calls inside it are direct
+   and inlined); only the entry points are exported */
+#if defined(__GNUC__)
+#define SC_EXPORT __attribute__((visibility("default")))
+#else
+#define SC_EXPORT
+#endif
 #define SC_NX 9
 #define SC_PHASE_ROLL 3
 #define SC_PHASE_REST 4
@@ -568,10 +575,10 @@ static void sc_step_scalar(sc_kick* k) {
 }
 
 #ifdef SC_LANES
-/* kicks i0..i1-1, SC_LANES at a time: every kick in SC_LANE_PHASE is advanced
-   by one vectorised lane step with the others; a lane whose kick is in any
-   other phase runs it by the scalar code until it is back or done, and a lane
-   whose kick is done takes the next kick */
+/* kicks i0..i1-1, SC_LANES at a time: the kicks whose next step is in the same
+   phase (one with a lane step, sc_laned) are advanced together by one
+   vectorised lane step, a lane whose kick is in a phase without one runs it by
+   the scalar code, and a lane whose kick is done takes the next kick */
 static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
   double T[SC_LANES], H[SC_LANES], X[SC_NX * SC_LANES], P[SC_NP * SC_LANES];
   double X1[SC_NX * SC_LANES], G1[SC_MAXG * SC_LANES], R1[SC_MAXG * SC_LANES];
@@ -592,23 +599,33 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
           live[l] = 1;
         }
         if (!sc_plan(k)) continue;
-        if (k->phase == SC_LANE_PHASE) { ready |= 1u << l; break; }
+        if (sc_laned[k->phase]) { ready |= 1u << l; break; }
         sc_step_scalar(k);
       }
     }
     if (!ready) return;
-    for (int l = 0; l < SC_LANES; ++l) {
-      if (!((ready >> l) & 1u)) { T[l] = 0.0; H[l] = 0.0; continue; }
-      T[l] = lanes[l].t;
-      H[l] = lanes[l].t_next - lanes[l].t;
-      for (int i = 0; i < SC_NX; ++i) X[i * SC_LANES + l] = lanes[l].x[i];
-    }
-    sc_lanes_adv(T, X, P, H, X1, G1, R1);
-    for (int l = 0; l < SC_LANES; ++l) {
-      if (!((ready >> l) & 1u)) continue;
-      for (int i = 0; i < SC_NX; ++i) x1[i] = X1[i * SC_LANES + l];
-      for (int j = 0; j < sc_ng[SC_LANE_PHASE]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
-      sc_complete(&lanes[l], x1, g1, r1);
+    while (ready) {
+      int phase = lanes[__builtin_ctz(ready)].phase;
+      unsigned group = 0u;
+      for (int l = 0; l < SC_LANES; ++l) {
+        if (((ready >> l) & 1u) && lanes[l].phase == phase) {
+          group |= 1u << l;
+          T[l] = lanes[l].t;
+          H[l] = lanes[l].t_next - lanes[l].t;
+          for (int i = 0; i < SC_NX; ++i) X[i * SC_LANES + l] = lanes[l].x[i];
+        } else {
+          T[l] = 0.0;
+          H[l] = 0.0;
+        }
+      }
+      sc_lanes_adv(phase, T, X, P, H, X1, G1, R1);
+      for (int l = 0; l < SC_LANES; ++l) {
+        if (!((group >> l) & 1u)) continue;
+        for (int i = 0; i < SC_NX; ++i) x1[i] = X1[i * SC_LANES + l];
+        for (int j = 0; j < sc_ng[phase]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
+        sc_complete(&lanes[l], x1, g1, r1);
+      }
+      ready &= ~group;
     }
   }
 }
@@ -624,7 +641,7 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* kick) {
 
 #define SC_BLOCK 64
 
-CASADI_SYMBOL_EXPORT int sc_batch(long n, const double* x0, const int* phase0, const double* p, long p_stride,
+SC_EXPORT int sc_batch(long n, const double* x0, const int* phase0, const double* p, long p_stride,
                                   const double* h_max, double t_end, double dt, int n_grid, int max_events,
                                   int n_threads, double* landing, double* apex, double* rest, int* counts,
                                   double* final_state, int* final_phase, int* status,
@@ -650,5 +667,5 @@ CASADI_SYMBOL_EXPORT int sc_batch(long n, const double* x0, const int* phase0, c
   return 0;
 }
 
-CASADI_SYMBOL_EXPORT int sc_n_params(void) { return SC_NP; }
+SC_EXPORT int sc_n_params(void) { return SC_NP; }
 """
