@@ -2,7 +2,9 @@
 
 The reference is :class:`~soccer_casadi.simulate.Simulator` on the scenario
 stored in the FMU (``resources/scenario.json``), so the comparison is like
-with like. For each interface and communication step:
+with like; a first check makes sure the current code still generates the same
+model C as the FMU holds (else the FMU predates a change of the physics and
+must be rebuilt). For each interface and communication step:
 
 * every event the FMU reports (``event_count`` rises, ``last_event_time``
   says when) must be the reference's event of the same number, at the same
@@ -29,7 +31,8 @@ import fmpy
 import numpy as np
 from fmpy.validation import validate_fmu
 
-from .fmu_export import scenario_of_fmu
+from .fmu_export import build_info_of_fmu, scenario_of_fmu
+from .fmu_model_code import model_code_digest
 from .hybrid import HybridModel
 from .simulate import Simulator
 from .trajectory import Trajectory
@@ -129,17 +132,25 @@ def run_fmu(fmu: str | Path, fmi_type: str, step: float, stop_time: float, wind:
     )
 
 
+def event_time_errors(result: np.ndarray, reference: Trajectory) -> dict[int, float]:
+    """|t_fmu - t_ref| (s) of each event the FMU reported, by event number (0-based).
+
+    An event reported beyond the reference's last one counts as an infinite error.
+    """
+    counts = np.asarray(result["event_count"], dtype=int)
+    rows = [0] + [i for i in range(1, len(result)) if counts[i] != counts[i - 1]]
+    return {
+        int(counts[i]) - 1: (abs(result["last_event_time"][i] - reference.events[counts[i] - 1].t)
+                             if counts[i] <= len(reference.events) else np.inf)
+        for i in rows
+        if counts[i] > 0
+    }
+
+
 def compare(result: np.ndarray, reference: Trajectory) -> Agreement:
     """Compare one fmpy result with the reference trajectory (sampled on the same grid)."""
     counts = np.asarray(result["event_count"], dtype=int)
-    rows = [0] + [i for i in range(1, len(result)) if counts[i] != counts[i - 1]]
-    time_errors = [
-        abs(result["last_event_time"][i] - reference.events[counts[i] - 1].t)
-        for i in rows
-        if counts[i] > 0 and counts[i] <= len(reference.events)
-    ]
-    if any(c > len(reference.events) for c in counts):
-        time_errors.append(np.inf)
+    time_errors = list(event_time_errors(result, reference).values())
     t_last = result["time"][-1]
     event_times = np.array([e.t for e in reference.events])
     expected = (int(np.sum(event_times < t_last - EVENT_TIME_TOLERANCE)),
@@ -177,6 +188,8 @@ class FmuChecker:
         self.progress = progress
         self.model = HybridModel(self.scenario)
         self.simulator = Simulator(self.model, rtol=self.scenario.settings.rtol, atol=self.scenario.settings.atol)
+        #: (interface, step) -> (fmpy result, reference trajectory) of the runs without wind.
+        self.runs: dict[tuple[str, float], tuple[np.ndarray, Trajectory]] = {}
 
     def _done(self, check: Check, checks: list[Check]) -> None:
         checks.append(check)
@@ -191,6 +204,12 @@ class FmuChecker:
     def run(self) -> list[Check]:
         """All checks, in order; each also goes to ``progress``."""
         checks: list[Check] = []
+        built = build_info_of_fmu(self.fmu)["model_code_sha256"]
+        current = model_code_digest(self.model)
+        self._done(Check("model code unchanged since the build", built == current,
+                         "the FMU's model functions are what the current code generates" if built == current else
+                         f"the FMU was built from other model code ({built[:12]} vs {current[:12]} now): rebuild it"),
+                   checks)
         problems = validate_fmu(str(self.fmu))
         self._done(Check("fmpy validate_fmu", not problems, "; ".join(problems) or "no problems"), checks)
         folder = Path(tempfile.mkdtemp(prefix="soccer_fmu_check_"))
@@ -199,7 +218,9 @@ class FmuChecker:
             for step in CHECK_STEPS:
                 reference = self.reference(step)
                 for fmi_type in INTERFACES:
-                    agreement = compare(run_fmu(folder, fmi_type, step, self.stop_time), reference)
+                    result = run_fmu(folder, fmi_type, step, self.stop_time)
+                    self.runs[fmi_type, step] = (result, reference)
+                    agreement = compare(result, reference)
                     self._done(Check(f"{fmi_type} step {step:g} s vs simulate", agreement.passed,
                                      agreement.describe()), checks)
             step = CHECK_STEPS[-1]

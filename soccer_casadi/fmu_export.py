@@ -28,8 +28,8 @@ import uuid
 import zipfile
 from pathlib import Path
 
-from . import config
-from .fmu_model_code import config_header, generate_c, model_functions
+from . import __version__, config
+from .fmu_model_code import code_digest, config_header, generate_c, model_functions
 from .fmu_variables import fmu_interface
 from .fmu_xml import MODEL_NAME, build_description_fmi3, model_description_fmi2, model_description_fmi3
 from .hybrid import HybridModel
@@ -47,8 +47,9 @@ VERSION_SOURCES = {
 PLATFORM_FOLDER = {2: "linux64", 3: "x86_64-linux"}
 #: Compiler flags: only the FMI functions are exported, so several FMUs load side by side.
 CFLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden", "-DCASADI_SYMBOL_EXPORT=")
-#: Where the FMU keeps the scenario it was built from.
+#: Where the FMU keeps the scenario it was built from, and what built it.
 SCENARIO_RESOURCE = "resources/scenario.json"
+BUILD_RESOURCE = "resources/build.json"
 
 
 class FmuBuildError(RuntimeError):
@@ -114,18 +115,26 @@ def scenario_from_json(text: str, origin: str) -> Scenario:
     return config.scenario_from_sections(json.loads(text), origin)
 
 
-def scenario_of_fmu(path: str | Path) -> Scenario:
-    """The scenario an FMU built by :func:`build_fmu` was made from."""
+def _resource(path: str | Path, name: str) -> str:
     try:
         with zipfile.ZipFile(path) as archive:
-            text = archive.read(SCENARIO_RESOURCE).decode()
+            return archive.read(name).decode()
     except FileNotFoundError:
         raise ParameterError(f"no such file: {path}") from None
     except zipfile.BadZipFile:
         raise ParameterError(f"{path} is not an FMU (not a zip archive)") from None
     except KeyError:
-        raise ParameterError(f"{path} has no {SCENARIO_RESOURCE}: it was not built by soccer fmu build") from None
-    return scenario_from_json(text, f"{path}:{SCENARIO_RESOURCE}")
+        raise ParameterError(f"{path} has no {name}: it was not built by soccer fmu build") from None
+
+
+def scenario_of_fmu(path: str | Path) -> Scenario:
+    """The scenario an FMU built by :func:`build_fmu` was made from."""
+    return scenario_from_json(_resource(path, SCENARIO_RESOURCE), f"{path}:{SCENARIO_RESOURCE}")
+
+
+def build_info_of_fmu(path: str | Path) -> dict:
+    """What built an FMU: ``generator`` (soccer-casadi version) and ``model_code_sha256``."""
+    return json.loads(_resource(path, BUILD_RESOURCE))
 
 
 def _guid(*parts: str) -> str:
@@ -180,6 +189,9 @@ def build_fmu(scenario: Scenario, fmi_version: int, output: str | Path, stop_tim
         (root / "modelDescription.xml").write_text(description)
         (root / "resources").mkdir()
         (root / SCENARIO_RESOURCE).write_text(scenario_json(scenario))
+        (root / BUILD_RESOURCE).write_text(json.dumps(
+            {"generator": f"soccer-casadi {__version__}", "model_code_sha256": code_digest(generated)}, indent=1
+        ))
         binaries = root / "binaries" / PLATFORM_FOLDER[fmi_version]
         binaries.mkdir(parents=True)
         compile_sources(sources, binaries / f"{MODEL_NAME}.so")

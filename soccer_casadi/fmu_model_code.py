@@ -27,7 +27,9 @@ wrapper needs as ``model_config.h``.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import tempfile
 from pathlib import Path
 
 import casadi as ca
@@ -168,6 +170,19 @@ def generate_c(functions: list[ca.Function], folder: Path) -> list[Path]:
         generator.add(function)
     generator.generate(str(folder) + "/")
     return [folder / f"{GENERATED_NAME}.c", folder / f"{GENERATED_NAME}.h"]
+
+
+def code_digest(paths: list[Path]) -> str:
+    """SHA-256 (hex) of the generated files' text, in order: identifies the model code of an FMU."""
+    return hashlib.sha256("\0".join(p.read_text() for p in paths).encode()).hexdigest()
+
+
+def model_code_digest(model: HybridModel) -> str:
+    """:func:`code_digest` of the C that the current code generates for ``model``."""
+    from .fmu_variables import fmu_interface
+
+    with tempfile.TemporaryDirectory(prefix="soccer_digest_") as folder:
+        return code_digest(generate_c(model_functions(model, fmu_interface(model)), Path(folder)))
 
 
 def _c_array(ctype: str, name: str, values, fmt=repr) -> str:

@@ -23,7 +23,7 @@ from fmpy.validation import validate_fmu
 from soccer_casadi import config
 from soccer_casadi.cli import main
 from soccer_casadi.fmu_check import (
-    CHECK_WIND, EVENT_TIME_TOLERANCE, OUTPUTS, POSITION_TOLERANCE, compare, run_fmu,
+    CHECK_WIND, EVENT_TIME_TOLERANCE, OUTPUTS, POSITION_TOLERANCE, FmuChecker, compare, run_fmu,
 )
 from soccer_casadi.fmu_export import (
     PLATFORM_FOLDER, build_fmu, compile_sources, scenario_from_json, scenario_json, scenario_of_fmu,
@@ -92,7 +92,8 @@ def test_fmu_holds_binary_sources_and_description(fmus, version):
         names = set(archive.namelist())
     assert f"binaries/{PLATFORM_FOLDER[version]}/SoccerBall.so" in names
     assert {"sources/model_functions.c", "sources/soccer_instance.c", f"sources/soccer_fmi{version}.c",
-            "sources/model_config.h", "resources/scenario.json", "modelDescription.xml"} <= names
+            "sources/model_config.h", "resources/scenario.json", "resources/build.json",
+            "modelDescription.xml"} <= names
     assert ("sources/buildDescription.xml" in names) == (version == 3)
 
 
@@ -457,9 +458,26 @@ def test_cli_builds_an_fmu_and_its_check_passes(tmp_path, capsys):
     assert main(["fmu", "build", "--fmi", "2", "-o", str(target), "--drag", "paper", "--ground", "none",
                  "--t-end", "2.5"]) == 0
     assert scenario_of_fmu(target).air.drag == "paper"
-    assert main(["fmu", "check", str(target)]) == 0
+    figure = tmp_path / "check.png"
+    assert main(["fmu", "check", str(target), "--plot", str(figure)]) == 0
     out = capsys.readouterr().out
-    assert "7 of 7 checks passed" in out and "FAIL" not in out
+    assert figure.stat().st_size > 20_000
+    assert "8 of 8 checks passed" in out and "FAIL" not in out
+
+
+def test_check_notices_an_fmu_built_from_other_model_code(fmus, tmp_path):
+    """An FMU whose stored model-code digest differs from what the code generates now fails the first check."""
+    stale = tmp_path / "stale.fmu"
+    with zipfile.ZipFile(fmus["paper", 2]) as source, zipfile.ZipFile(stale, "w") as target:
+        for item in source.infolist():
+            data = source.read(item.filename)
+            if item.filename == "resources/build.json":
+                data = data.replace(b'"model_code_sha256": "', b'"model_code_sha256": "0')
+            target.writestr(item, data)
+    first, *others = FmuChecker(stale).run()
+    assert first.name == "model code unchanged since the build" and not first.passed
+    assert "rebuild it" in first.detail
+    assert all(c.passed for c in others)  # the FMU itself is fine
 
 
 @pytest.mark.parametrize("argv, message", [

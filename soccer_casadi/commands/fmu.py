@@ -28,6 +28,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                                description="Validate an FMU and compare its ME and CS runs with soccer simulate.")
     check.add_argument("fmu", metavar="FILE.fmu", help="an FMU written by soccer fmu build")
     check.add_argument("--stop-time", type=float, help="simulated time (s); default: the scenario's t_end")
+    check.add_argument("--plot", metavar="FILE.png", help="write a figure of the runs and their event-time errors")
 
 
 def _build(args: argparse.Namespace) -> int:
@@ -50,6 +51,10 @@ def _check(args: argparse.Namespace) -> int:
     checker = FmuChecker(args.fmu, stop_time=args.stop_time,
                          progress=lambda c: print(f"{'PASS' if c.passed else 'FAIL'}  {c.name}: {c.detail}", flush=True))
     checks = checker.run()
+    if args.plot:
+        from ..fmu_figure import check_figure
+
+        print(f"wrote {check_figure(checker, args.plot)}")
     failed = [c for c in checks if not c.passed]
     print(f"{len(checks) - len(failed)} of {len(checks)} checks passed")
     return 1 if failed else 0
