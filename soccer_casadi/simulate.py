@@ -238,8 +238,11 @@ class Simulator:
             x_next, g_next, r_next = stepper.advance(x, p, t, h)
             hit = run.first_crossing(stepper, t, x, h, (g, r), (g_next, r_next), disarmed)
             span = h if hit is None else hit[1]
-            for t_sample in grid.inside(t, t + span):
-                run.sample(t_sample, stepper.advance(x, p, t, t_sample - t)[0], phase)
+            for t_sample in grid.inside(t, t + span, closed=hit is None):
+                if hit is None and t_sample == min(t + h, t + span):
+                    run.sample(t + h, x_next, phase)
+                else:
+                    run.sample(t_sample, stepper.advance(x, p, t, t_sample - t)[0], phase)
             if hit is None:
                 disarmed = {j for j in disarmed if g_next[j] <= 0.0}
                 t, x, g, r = t + h, x_next, g_next, r_next
@@ -253,7 +256,7 @@ class Simulator:
             if stop:
                 break
         if t >= t_end and run.times[-1] < t:
-            run.sample(t, x, phase)
+            run.sample(t, x, phase)  # t_end off the output grid
         return run.trajectory()
 
 
@@ -264,14 +267,18 @@ class _OutputGrid:
         self.dt = dt
         self.t_end = t_end
 
-    def inside(self, t0: float, t1: float) -> list[float]:
-        """Grid times in the open interval (t0, t1), and t_end if it is t1."""
-        first = math.floor(t0 / self.dt) + 1
+    def inside(self, t0: float, t1: float, closed: bool) -> list[float]:
+        """Grid times in (t0, t1), or in (t0, t1] if ``closed``; a time within
+        rounding of t1 is t1 itself, and one within rounding of t0 was t0's."""
+        tol = 1e-12 * max(1.0, abs(t1))
+        k = max(1, math.floor(t0 / self.dt) - 1)
         times = []
-        k = first
-        while k * self.dt < t1 and k * self.dt <= self.t_end:
-            if k * self.dt > t0:
-                times.append(k * self.dt)
+        while True:
+            time = k * self.dt
+            if time > t1 + tol or time > self.t_end + tol:
+                break
+            if time > t0 + tol and (time < t1 - tol or (closed and abs(time - t1) <= tol)):
+                times.append(min(time, t1))
             k += 1
         return times
 

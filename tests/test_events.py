@@ -114,16 +114,20 @@ def test_rolling_ball_stops_as_the_rolling_resistance_closed_form_says():
 
 
 def test_ball_pushed_without_spin_skids_then_rolls_then_rests():
+    turf = load_ground("turf")
+    still_air = Air(drag="paper", K=(0.0, 0.0, 0.0), lift="none", spin_decay=0.0)
     trajectory = simulate(
-        Scenario(ground=load_ground("turf"), kick=Kick(v0=3.3, theta_deg=0.0, beta_deg=0.0), settings=Settings(t_end=30.0))
+        Scenario(air=still_air, ground=turf, kick=Kick(v0=3.3, theta_deg=0.0, beta_deg=0.0), settings=Settings(t_end=30.0))
     )
     assert [e.kind for e in trajectory.events] == ["rolling", "rest"]
     grip = trajectory.events_of("rolling")[0]
-    radius = 0.2286 / 2
-    # Coulomb skid of a shell: it grips at v = v0 / (1 + f) whatever mu is (less a little drag).
-    f = 0.6667
-    assert np.linalg.norm(grip.velocity) == pytest.approx(3.3 / (1 + f), rel=0.01)
-    assert grip.spin[2] == pytest.approx(-grip.velocity[0] / radius, rel=0.01)
+    radius, f = 0.2286 / 2, 0.6667
+    slip = grip.velocity[0] + radius * grip.spin[2]
+    assert 0.0 < slip <= turf.grip_speed * (1 + 1e-9)
+    # Coulomb friction at the contact point has no moment about it: angular momentum about
+    # the contact, m r v + I w, is kept through the skid, so v (1 + f) - f slip = v0
+    # (rolling resistance, a moment of mu_r N r about it, takes 2e-5 of it over 0.22 s).
+    assert grip.velocity[0] * (1 + f) - f * slip == pytest.approx(3.3, rel=1e-4)
 
 
 def test_no_ground_stops_at_the_first_touchdown():
@@ -150,3 +154,13 @@ def test_kick_phase_applies_the_average_impulsive_force():
     np.testing.assert_allclose(trajectory.forces["kick"][during], np.tile(0.43 * v2 / 0.012, (during.sum(), 1)), rtol=1e-12)
     assert np.linalg.norm(trajectory.forces["kick"][during][0]) == pytest.approx(0.43 * 20.0 / 0.012, rel=1e-12)
     assert np.all(trajectory.forces["kick"][~during] == 0.0)
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.05, 0.003, 0.5])
+def test_samples_are_the_whole_output_grid_plus_the_events(dt):
+    trajectory = simulate(_bouncing(load_ground("turf"), dt=dt, t_end=3.0))
+    grid = np.arange(1, int(np.floor(3.0 / dt + 1e-9)) + 1) * dt
+    event_times = {e.t for e in trajectory.events}
+    on_grid = np.array([t for t in trajectory.t[1:] if t not in event_times])
+    np.testing.assert_allclose(on_grid, grid[grid <= trajectory.t[-1] + 1e-12], rtol=0, atol=1e-12)
+    assert np.all(np.diff(trajectory.t) >= 0)
