@@ -1,8 +1,11 @@
 """Throughput of the compiled batch kernel against SciPy and NumPy baselines, in one run.
 
 Kick to first touchdown with quadratic drag and no lift (the issue-6 benchmark),
-then the full bounce-and-roll on turf. Prints kicks per second and ratios;
-timings on a shared machine are noisy, the ratios are the result.
+then the full bounce-and-roll on turf. Prints kicks per second of wall-clock
+time and kicks per CPU second (process time, all threads), and ratios. On a
+machine shared with other work the wall-clock rates are noisy and low; the
+CPU-second rates and the ratios are the result, and "per CPU second x cores"
+is what the machine would do alone.
 
     python3 bench/bench_batch.py [--kicks 1000000] [--threads 2]
 """
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 
 import numpy as np
@@ -75,9 +79,10 @@ def numpy_baseline(v0, theta, beta, h: float = 1e-3) -> np.ndarray:
 
 
 def timed(function, *args, **kwargs):
-    start = time.perf_counter()
+    """(value, wall-clock seconds, CPU seconds of this process)."""
+    start, cpu = time.perf_counter(), time.process_time()
     value = function(*args, **kwargs)
-    return value, time.perf_counter() - start
+    return value, time.perf_counter() - start, time.process_time() - cpu
 
 
 def main() -> None:
@@ -88,38 +93,46 @@ def main() -> None:
     args = parser.parse_args()
 
     v0, theta, beta = kicks(args.kicks)
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     simulate_batch(v0[:10], theta[:10], beta[:10], air=AIR)  # build/load the kernel outside the timing
     n_scipy, n_numpy = 200, 20_000
-    t_scipy, s_scipy = timed(scipy_baseline, v0[:n_scipy], theta[:n_scipy], beta[:n_scipy])
-    t_numpy, s_numpy = timed(numpy_baseline, v0[:n_numpy], theta[:n_numpy], beta[:n_numpy])
+    t_scipy, *s_scipy = timed(scipy_baseline, v0[:n_scipy], theta[:n_scipy], beta[:n_scipy])
+    t_numpy, *s_numpy = timed(numpy_baseline, v0[:n_numpy], theta[:n_numpy], beta[:n_numpy])
     kernel = BatchKernel(Scenario(air=AIR))
     x0 = np.zeros((args.kicks, 9))
     x0[:, 3:6] = launch_velocities(v0, theta, beta)
     p = kernel.parameter_matrix(args.kicks)
     phase0 = kernel.initial_phases(x0)
-    best = math.inf
+    best = (math.inf, math.inf)
     for _ in range(args.repeat):
-        result, seconds = timed(kernel.run, x0, p, phase0, None, None, args.threads)
-        best = min(best, seconds)
-    rate = {"scipy": n_scipy / s_scipy, "numpy": n_numpy / s_numpy, "kernel": args.kicks / best}
+        result, wall, cpu = timed(kernel.run, x0, p, phase0, None, None, args.threads)
+        best = (min(best[0], wall), min(best[1], cpu))
+    wall_rate = {"scipy": n_scipy / s_scipy[0], "numpy": n_numpy / s_numpy[0], "kernel": args.kicks / best[0]}
+    cpu_rate = {"scipy": n_scipy / s_scipy[1], "numpy": n_numpy / s_numpy[1], "kernel": args.kicks / best[1]}
     error_scipy = np.max(np.abs(result.landing_t[:n_scipy] - t_scipy))
     error_numpy = np.max(np.abs(result.landing_t[:n_numpy] - t_numpy))
-    print("kick to first touchdown, quadratic drag, no lift")
-    print(f"  scipy solve_ivp + event   {rate['scipy']:12,.0f} kicks/s   ({n_scipy} kicks)")
-    print(f"  numpy RK4 1 ms vectorised {rate['numpy']:12,.0f} kicks/s   ({n_numpy} kicks)")
-    print(f"  compiled batch kernel     {rate['kernel']:12,.0f} kicks/s   ({args.kicks} kicks, best of {args.repeat})")
-    print(f"  ratio kernel/scipy {rate['kernel'] / rate['scipy']:,.0f}   kernel/numpy {rate['kernel'] / rate['numpy']:,.0f}")
+    cores = os.cpu_count() or 1
+    print("kick to first touchdown, quadratic drag, no lift          kicks/s (wall)   kicks per CPU-s")
+    print(f"  scipy solve_ivp + event   ({n_scipy:>9,} kicks)   {wall_rate['scipy']:14,.0f}   {cpu_rate['scipy']:14,.0f}")
+    print(f"  numpy RK4 1 ms vectorised ({n_numpy:>9,} kicks)   {wall_rate['numpy']:14,.0f}   {cpu_rate['numpy']:14,.0f}")
+    print(f"  compiled batch kernel     ({args.kicks:>9,} kicks)   {wall_rate['kernel']:14,.0f}   {cpu_rate['kernel']:14,.0f}"
+          f"   (best of {args.repeat})")
+    for name, rate in (("wall", wall_rate), ("CPU", cpu_rate)):
+        print(f"  ratios ({name:4}) kernel/scipy {rate['kernel'] / rate['scipy']:10,.0f}   "
+              f"kernel/numpy {rate['kernel'] / rate['numpy']:8,.0f}")
+    print(f"  kernel per CPU-s x {cores} cores: {cpu_rate['kernel'] * cores:,.0f} kicks/s (the machine alone)")
     print(f"  landing-time difference: vs scipy {error_scipy:.2e} s, vs numpy {error_numpy:.2e} s")
 
     turf = load_ground("turf")
     n_roll = max(args.kicks // 100, 1000)
     simulate_batch(v0[:10], theta[:10], beta[:10], air=AIR, ground=turf)
-    roll, seconds = timed(simulate_batch, v0[:n_roll], theta[:n_roll], beta[:n_roll], None, air=AIR, ground=turf,
-                          threads=args.threads)
+    roll, wall, cpu = timed(simulate_batch, v0[:n_roll], theta[:n_roll], beta[:n_roll], None, air=AIR, ground=turf,
+                            threads=args.threads)
     print("bounce and roll to rest on turf, quadratic drag, no lift")
-    print(f"  compiled batch kernel     {n_roll / seconds:12,.0f} kicks/s   ({n_roll} kicks, "
-          f"{np.mean(roll.touchdowns):.1f} touchdowns each, all at rest: {bool(np.all(np.isfinite(roll.rest_t)))})")
-    print(f"  ratio bounce-and-roll / flight-only kernel {n_roll / seconds / rate['kernel']:.3f}")
+    print(f"  compiled batch kernel     ({n_roll:>9,} kicks)   {n_roll / wall:14,.0f}   {n_roll / cpu:14,.0f}   "
+          f"({np.mean(roll.touchdowns):.1f} touchdowns each, all at rest: {bool(np.all(np.isfinite(roll.rest_t)))})")
+    print(f"  ratio bounce-and-roll / flight-only kernel (CPU) {n_roll / cpu / cpu_rate['kernel']:.4f}")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

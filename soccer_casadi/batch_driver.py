@@ -376,13 +376,31 @@ static int sc_dense_events(const sc_dense_span* d, int ng, const double* g0, con
     s_at[j] = sc_poly_root(c, a, b, tol);
     if (!sc_passive[d->phase][j] && (fire < 0 || s_at[j] < *s_end)) { fire = j; *s_end = s_at[j]; }
   }
-  double x[SC_NX];
-  for (int j = 0; j < ng; ++j) {
-    if (s_at[j] < 0.0 || !sc_passive[d->phase][j] || (fire >= 0 && s_at[j] >= *s_end)) continue;
-    sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, s_at[j], x);
-    sc_count(o, sc_kind[d->phase][j], d->t + s_at[j] * d->h, x);
-    *disarmed |= 1u << j;
+  /* passive events before the switching one, in time order; at each, as after
+     the identity reset of simulate(), only it is disarmed and a guard already
+     <= 0 and falling there fires at once (a ball that hops without rising above
+     y = 0 lands at its apex) */
+  double x[SC_NX], g[SC_MAXG + 1], r[SC_MAXG + 1];
+  for (;;) {
+    int j = -1;
+    for (int i = 0; i < ng; ++i) {
+      if (s_at[i] >= 0.0 && sc_passive[d->phase][i] && (fire < 0 || s_at[i] < *s_end) && (j < 0 || s_at[i] < s_at[j])) j = i;
+    }
+    if (j < 0) break;
+    double s_p = s_at[j], t_p = d->t + s_p * d->h;
+    sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, s_p, x);
+    sc_count(o, sc_kind[d->phase][j], t_p, x);
+    *disarmed = 1u << j;
     *n_passive += 1;
+    s_at[j] = -1.0;
+    sc_guards(d->phase, t_p, x, d->p, g, r, d->w);
+    for (int i = 0; i < ng; ++i) {
+      if (i != j && g[i] <= 0.0 && r[i] < 0.0) {
+        *s_end = s_p;
+        memcpy(xe, x, sizeof(x));
+        return i;
+      }
+    }
   }
   if (fire >= 0) sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, *s_end, xe);
   return fire;

@@ -74,3 +74,18 @@ def test_bounce_and_roll_matches_simulate(ground_name):
         # the rolling deceleration (~0.7 m/s^2), so 1e-5 m/s of speed error
         # moves it by ~1e-5 s; we demand 1e-4 s.
         assert abs(result.rest_t[i] - reference.rest.t) < 10 * TIME_TOLERANCE
+
+
+def test_hop_that_never_rises_above_the_ground_lands_at_its_apex():
+    # A flat kick (found by bench/bench_batch.py) whose last hop leaves the
+    # spring at y < 0 and tops out below y = 0: the touchdown guard is never
+    # positive, so only the check at the apex (as after simulate()'s identity
+    # reset there) sees it land; missing it left the ball flying to t_end.
+    ground = load_ground("turf")
+    air = Air(lift="none", spin_decay=0.0)
+    v0, theta, beta, spin = 16.03098709, 6.00886485, -20.52220589, (0.0, 0.0, 0.0)
+    result = simulate_batch([v0], [theta], [beta], [spin], air=air, ground=ground, t_end=60.0)
+    reference = _reference(ground, v0, theta, beta, spin, 60.0, air)
+    assert result.status[0] == 0 and np.isfinite(result.rest_t[0])
+    _assert_counts_equal(reference, result.event_counts[0])
+    np.testing.assert_allclose(result.rest_position[0], reference.rest.position, atol=LANDING_TOLERANCE, rtol=0)
