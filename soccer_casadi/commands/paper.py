@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from .. import paper, plots
+from .. import paper
 from ..config import load_scenario
 
 NAME = "paper"
@@ -23,6 +23,8 @@ def _progress(message: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .. import plots
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     _progress("validation against Hroncova & Gries (Section 3)")
