@@ -308,7 +308,7 @@ class Ground:
     friction: float = 0.6
     settle_speed: float = 0.05
     stop_speed: float = 1e-3
-    grip_speed: float = 0.05
+    grip_speed: float = 0.015
     pivot_friction: float = 1.0
     source: str = ""
 
