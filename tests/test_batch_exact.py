@@ -76,14 +76,26 @@ def test_bounce_and_roll_matches_simulate(ground_name):
         assert abs(result.rest_t[i] - reference.rest.t) < 10 * TIME_TOLERANCE
 
 
-def test_hop_that_never_rises_above_the_ground_lands_at_its_apex():
-    # A flat kick (found by bench/bench_batch.py) whose last hop leaves the
-    # spring at y < 0 and tops out below y = 0: the touchdown guard is never
-    # positive, so only the check at the apex (as after simulate()'s identity
-    # reset there) sees it land; missing it left the ball flying to t_end.
-    ground = load_ground("turf")
-    air = Air(lift="none", spin_decay=0.0)
-    v0, theta, beta, spin = 16.03098709, 6.00886485, -20.52220589, (0.0, 0.0, 0.0)
+@pytest.mark.parametrize(
+    "ground_name, air, kick",
+    [
+        # a flat kick (found by bench/bench_batch.py) whose last hop leaves the
+        # spring at y < 0 and tops out below y = 0: the touchdown guard is never
+        # positive, so only the check at the apex (as after simulate()'s
+        # identity reset there) sees it land; missing it left the ball flying
+        ("turf", Air(lift="none", spin_decay=0.0), (16.03098709, 6.00886485, -20.52220589, (0.0, 0.0, 0.0))),
+        # a spinning kick whose last tiny hop lands already gripping, straight
+        # into ROLL (simulate(): 10 touchdowns, 1 rolling); the kernel of
+        # Newton steps on the Runge-Kutta step counted an 11th touchdown and
+        # stopped 14 mm away
+        ("turf", Air(lift="none"), (31.389535200047664, 19.247160299879926, -0.46486009869095923,
+                                    (33.81342905945506, 12.443905820910857, -21.974473069714342))),
+    ],
+    ids=["hop-below-ground", "last-hop-rolls-at-once"],
+)
+def test_last_hops_match_simulate(ground_name, air, kick):
+    ground = load_ground(ground_name)
+    v0, theta, beta, spin = kick
     result = simulate_batch([v0], [theta], [beta], [spin], air=air, ground=ground, t_end=60.0)
     reference = _reference(ground, v0, theta, beta, spin, 60.0, air)
     assert result.status[0] == 0 and np.isfinite(result.rest_t[0])
