@@ -332,7 +332,14 @@ ScStatus sc_event_update(SoccerInstance *inst, int *again, int *terminate, int *
         return SC_ERROR;
     }
     j = firing_guard(s, g, r);
+    if (j >= 0 && ++s->chain > SC_MAX_EVENT_CHAIN) {
+        sc_log(inst, SC_ERROR, "logStatusError",
+               "more than %d events in a row at t = %.15g s: the model chatters; check the ground parameters",
+               SC_MAX_EVENT_CHAIN, s->t);
+        return SC_ERROR;
+    }
     if (j < 0) {
+        s->chain = 0;
         /* a guard that just fired stays disarmed at the event instant itself, even if the
            located state lies a rounding error on its positive side */
         for (int k = 0; k < SM_NZ; k++) {
@@ -357,14 +364,8 @@ ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_o
     apply_inputs(s);
     while (!s->stopped) {
         if (s->fresh) { /* immediate events at a phase start */
-            int iterations = 0;
             do {
                 if (sc_event_update(inst, &again, terminate, &changed) != SC_OK) return SC_ERROR;
-                if (++iterations > 100) {
-                    sc_log(inst, SC_ERROR, "logStatusError", "more than 100 events at t = %g s: the model chatters",
-                           s->t);
-                    return SC_ERROR;
-                }
             } while (again);
         }
         if (s->stopped || s->t >= t_end) break;

@@ -42,6 +42,7 @@ typedef struct {
     int stop_time_defined;
     double last_successful_time;
     long n_events;
+    int chain;            /* events fired one after another at the same instant */
     double last_event_time;
 } SoccerSnapshot;
 
@@ -86,7 +87,9 @@ ScStatus sc_directional(SoccerInstance *inst, const unsigned *unknowns, size_t n
 /* Model exchange. */
 ScStatus sc_derivatives(SoccerInstance *inst, double *xdot);
 ScStatus sc_event_indicators(SoccerInstance *inst, double *z);
-/* One event iteration: fires at most one guard; *again = another may follow. */
+/* One event iteration: fires at most one guard; *again = another may follow. More than
+ * SC_MAX_EVENT_CHAIN events in a row at one instant are an error (the model chatters). */
+#define SC_MAX_EVENT_CHAIN 100
 ScStatus sc_event_update(SoccerInstance *inst, int *again, int *terminate, int *states_changed);
 
 /* Apply the reset of guard j of the current phase at the current (t, x). */

@@ -295,6 +295,26 @@ def test_state_save_continue_restore_continue_is_identical(fmus, version, tmp_pa
 
 
 @pytest.mark.parametrize("version", [2, 3])
+def test_reset_then_a_new_run_repeats_the_first(fmus, version, tmp_path):
+    slave, vrs = _slave(fmus["bounces", version], version, tmp_path, "reset")
+    runs = []
+    for starts in ({"v0": 21.0}, {}, {"v0": 21.0}):
+        _start(slave, version, vrs, **starts)
+        values = []
+        t = 0.0
+        while t < 2.5 - 1e-12:
+            slave.doStep(currentCommunicationPoint=t, communicationStepSize=0.1)
+            t += 0.1
+            values.append(_read(slave, version, vrs))
+        runs.append(values)
+        slave.reset()
+    assert runs[0] == runs[2] and runs[0] != runs[1]  # reset restores the start values: v0 back to 20
+    ref = reference("bounces", 0.1)
+    assert runs[1][-1][0] == pytest.approx(ref.position[np.argmin(np.abs(ref.t - 2.5)), 0], abs=1e-6)
+    slave.freeInstance()
+
+
+@pytest.mark.parametrize("version", [2, 3])
 def test_instances_with_different_parameters_do_not_interfere(fmus, version, tmp_path):
     """Two instances of one FMU and an FMU of another scenario, stepped in turn, equal solo runs.
 
