@@ -12,12 +12,21 @@ releases the GIL while it runs.
 Accuracy
 --------
 Each phase is integrated with an explicit Runge-Kutta method (Butcher's
-order 6 by default) at a fixed step (:class:`StepSizes`); events are located
-by Newton iteration on the guard of the Runge-Kutta step itself, to 1e-10 s.
-With the default steps the landing point agrees with ``simulate()`` at
-tolerance 1e-10 to about 0.02 mm and the landing and apex times to about
-1e-6 s; on a ground, event counts are identical and the rest position agrees
-to about 0.1 mm (``tests/test_batch_exact.py``).
+order 6 by default) at a fixed step (:class:`StepSizes`). In FLIGHT, events
+(apex, touchdown) and plane crossings are located on the quintic Hermite
+interpolant of the step (its dense output) to 1e-10 s; in the other phases by
+Newton iteration on the guard of the Runge-Kutta step itself. With the
+default steps the landing point agrees with ``simulate()`` at tolerance 1e-10
+to about 0.02 mm and the landing and apex times to about 1e-6 s; on a ground,
+event counts are identical and the rest position agrees to about 0.2 mm
+(``tests/test_batch_exact.py``).
+
+Speed
+-----
+Kicks are advanced four at a time: each phase's step is also emitted as one
+``omp simd`` loop over lanes of kicks (:func:`~soccer_casadi.batch_codegen.lane_source`),
+and the event loop of each kick runs between lane steps. ``bench/bench_batch.py``
+measures it; ``bench/results/batch.md`` records the numbers.
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ from __future__ import annotations
 import ctypes
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Mapping
 
@@ -182,14 +191,14 @@ def model_of(scenario: Scenario) -> HybridModel:
     return HybridModel(scenario)
 
 
-def kernel_source(scenario: Scenario, method: str) -> str:
-    """The C source of the kernel of ``scenario``'s model integrated by ``method``."""
-    return generate_source(model_of(scenario), DRIVER_SOURCE, METHODS[method])
+def kernel_source(scenario: Scenario, method: str, lanes: bool = True) -> str:
+    """The C source of the kernel of ``scenario``'s model integrated by ``method`` (with lane steps or not)."""
+    return generate_source(model_of(scenario), DRIVER_SOURCE, METHODS[method], lanes)
 
 
 @lru_cache(maxsize=32)
-def _kernel_function(scenario: Scenario, method: str):
-    library = load_library(str(compiled_library(kernel_source(scenario, method))))
+def _kernel_function(scenario: Scenario, method: str, lanes: bool):
+    library = load_library(str(compiled_library(kernel_source(scenario, method, lanes))))
     function = library.sc_batch
     function.restype = ctypes.c_int
     return function
@@ -261,13 +270,20 @@ class BatchKernel:
         its values are the nominal parameters of every kick.
     steps : StepSizes, optional
         Runge-Kutta steps per phase.
+    lanes : bool
+        Advance kicks side by side in vectorised lane steps (default);
+        ``False`` runs only the scalar generated code (the same results to
+        rounding, about half as fast).
     """
 
-    def __init__(self, scenario: Scenario, steps: StepSizes | None = None) -> None:
+    def __init__(self, scenario: Scenario, steps: StepSizes | None = None, lanes: bool = True) -> None:
         self.scenario = scenario
-        self.model = model_of(scenario)
+        # the model and its kernel do not depend on the settings (t_end is an
+        # argument of the kernel): one build serves every t_end and dt
+        structure = replace(scenario, settings=Settings())
+        self.model = model_of(structure)
         self.steps = steps or StepSizes()
-        self._function = _kernel_function(scenario, self.steps.method)
+        self._function = _kernel_function(structure, self.steps.method, bool(lanes))
 
     def parameter_matrix(self, n: int, overrides: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """(N, n_p) parameter vectors: nominal values with per-kick overrides (SI, layout names)."""

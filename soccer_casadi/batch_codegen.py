@@ -307,7 +307,7 @@ def _dispatch(model: HybridModel, integrated: list[PhaseModel]) -> str:
     return "\n".join(lines + adv + grd + jet + rst) + "\n"
 
 
-def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6) -> str:
+def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6, lanes: bool = True) -> str:
     """The complete C translation unit of the batch kernel of ``model``.
 
     Parameters
@@ -319,6 +319,8 @@ def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6) -> 
         The C event loop (:data:`soccer_casadi.batch_driver.DRIVER_SOURCE`).
     tableau : Tableau
         The Runge-Kutta method of every phase.
+    lanes : bool
+        Also generate the lane steps (:func:`lane_source`) of the phases that allow them.
 
     Returns
     -------
@@ -332,5 +334,5 @@ def generate_source(model: HybridModel, driver: str, tableau: Tableau = RK6) -> 
         for function in phase_functions(model, pm, tableau):
             generator.add(function)
             work = max(work, function.sz_w())
-    header = f"#define SC_SZ_W {max(work, 1)}\n" + _lanes(model, integrated, tableau)
+    header = f"#define SC_SZ_W {max(work, 1)}\n" + (_lanes(model, integrated, tableau) if lanes else "")
     return generator.dump() + "\n" + header + _dispatch(model, integrated) + driver

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 
-from soccer_casadi.batch import BatchKernel, kernel_source, simulate_batch
+from soccer_casadi.batch import BatchKernel, kernel_source, launch_velocities, simulate_batch
 from soccer_casadi.batch_build import cache_key
-from soccer_casadi.params import STANDARD_GRAVITY, Air, Kick, ParameterError, Scenario
+from soccer_casadi.batch_codegen import lane_source
+from soccer_casadi.config import load_ground
+from soccer_casadi.params import STANDARD_GRAVITY, Air, Kick, ParameterError, Scenario, Settings
 
 VACUUM = Air(cd=0.0, lift="none", spin_decay=0.0)
 #: The kernel resolves event times to 1e-10 s (batch_driver.SC_EVENT_TOL); RK6 is exact on a parabola.
@@ -43,6 +46,41 @@ def test_threads_do_not_change_results():
     two = simulate_batch(v0, theta, beta, threads=2)
     np.testing.assert_array_equal(one.landing_position, two.landing_position)
     np.testing.assert_array_equal(one.event_counts, two.event_counts)
+
+
+@pytest.mark.parametrize("ground_name", ["none", "turf"])
+def test_lane_steps_agree_with_the_scalar_code(ground_name):
+    # the lane steps are the same SX algorithm emitted as one omp simd loop;
+    # only the compiler's operation order (FMA contraction) may differ
+    scenario = Scenario(air=Air(lift="none"), ground=load_ground(ground_name), settings=Settings(t_end=20.0))
+    rng = np.random.default_rng(2)
+    n = 40 if ground_name == "turf" else 400
+    x0 = np.zeros((n, 9))
+    x0[:, 3:6] = launch_velocities(rng.uniform(8, 30, n), rng.uniform(5, 50, n), rng.uniform(-20, 20, n))
+    x0[:, 6:9] = rng.uniform(-30, 30, (n, 3))
+    results = []
+    for lanes in (True, False):
+        kernel = BatchKernel(scenario, lanes=lanes)
+        results.append(kernel.run(x0, kernel.parameter_matrix(n)))
+    laned, scalar = results
+    np.testing.assert_allclose(laned.landing_position, scalar.landing_position, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(laned.apex_t, scalar.apex_t, atol=1e-12, rtol=0)
+    if ground_name == "turf":
+        np.testing.assert_array_equal(laned.event_counts, scalar.event_counts)
+        # the rest point integrates a chattering friction; rounding moves it by ~0.1 mm
+        np.testing.assert_allclose(laned.rest_position, scalar.rest_position, atol=1e-3, rtol=0)
+
+
+def test_lane_source_refuses_operations_it_cannot_vectorise():
+    x = ca.SX.sym("x")
+    assert lane_source(ca.Function("f", [x], [ca.erf(x)]), "f") is None
+    assert "omp simd" in lane_source(ca.Function("g", [x], [ca.fmax(x, 0) * ca.sqrt(x)]), "g")
+
+
+def test_one_kernel_serves_every_t_end():
+    five = BatchKernel(Scenario(settings=Settings(t_end=5.0)))
+    seven = BatchKernel(Scenario(settings=Settings(t_end=7.0)))
+    assert five.model is seven.model
 
 
 def test_samples_on_the_grid_end_at_the_stop():
