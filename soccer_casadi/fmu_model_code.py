@@ -40,6 +40,8 @@ from .ground import slip_velocity
 from .hybrid import NX, HybridModel
 from .kick import velocity_components
 
+#: Names of the generated functions, in the order :func:`model_functions` returns them; fmu/soccer_model.c
+#: calls them by these names.
 FUNCTION_NAMES = ("sc_rhs", "sc_guards", "sc_rates", "sc_reset", "sc_forces", "sc_jacobian", "sc_start")
 #: Base name of the generated C file (``model_functions.c`` / ``.h``).
 GENERATED_NAME = "model_functions"

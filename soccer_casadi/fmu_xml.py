@@ -113,7 +113,7 @@ def _common_attributes(variable: Variable) -> dict[str, str]:
     return attributes
 
 
-def _initial_unknowns(interface: FmuInterface, fmi3: bool) -> list[Variable]:
+def _initial_unknowns(interface: FmuInterface) -> list[Variable]:
     return [
         v for v in interface.variables
         if (v.causality == "output" and v.initial == "calculated")
@@ -154,7 +154,7 @@ def model_description_fmi2(interface: FmuInterface, guid: str, model_identifier:
     for tag, chosen in (
         ("Outputs", [v for v in listed if v.causality == "output"]),
         ("Derivatives", [v for v in listed if v.kind == "derivative"]),
-        ("InitialUnknowns", _initial_unknowns(interface, fmi3=False)),
+        ("InitialUnknowns", _initial_unknowns(interface)),
     ):
         block = ET.SubElement(structure, tag)
         for v in chosen:
@@ -189,7 +189,7 @@ def model_description_fmi3(interface: FmuInterface, guid: str, model_identifier:
     for tag, chosen in (
         ("Output", [v for v in interface.variables if v.causality == "output"]),
         ("ContinuousStateDerivative", interface.of_kind("derivative")),
-        ("InitialUnknown", _initial_unknowns(interface, fmi3=True)),
+        ("InitialUnknown", _initial_unknowns(interface)),
         ("EventIndicator", interface.of_kind("indicator")),
     ):
         for v in chosen:

@@ -28,7 +28,7 @@ from soccer_casadi.fmu_check import (
 from soccer_casadi.fmu_export import (
     PLATFORM_FOLDER, build_fmu, compile_sources, scenario_from_json, scenario_json, scenario_of_fmu,
 )
-from soccer_casadi.fmu_model_code import start_function
+from soccer_casadi.fmu_model_code import FUNCTION_NAMES, model_functions, start_function
 from soccer_casadi.fmu_variables import KICK_FORCE_PARAMETERS, WIND_PARAMETERS, fmu_interface
 from soccer_casadi.hybrid import HybridModel
 from soccer_casadi.params import Air, Ground, Kick, Scenario, Settings
@@ -206,6 +206,14 @@ def test_parameters_set_by_name_change_the_kick_as_in_simulate(fmus):
     assert result["last_event_time"][-1] == pytest.approx(landing.t, abs=1e-8)
     assert result["x"][-1] == pytest.approx(landing.position[0], abs=1e-6)
     assert result["z"][-1] == pytest.approx(landing.position[2], abs=1e-6)
+
+
+def test_generated_functions_are_the_ones_the_wrapper_calls():
+    """model_functions yields FUNCTION_NAMES in order, and fmu/soccer_model.c calls each of them."""
+    model = HybridModel(BOUNCES)
+    assert tuple(f.name() for f in model_functions(model, fmu_interface(model))) == FUNCTION_NAMES
+    wrapper = (Path(__file__).resolve().parent.parent / "fmu" / "soccer_model.c").read_text()
+    assert all(f"{name}," in wrapper or f"({name}," in wrapper for name in FUNCTION_NAMES)
 
 
 def test_start_function_equals_the_models_initial_state_and_phase():
