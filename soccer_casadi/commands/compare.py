@@ -88,7 +88,7 @@ def comparison_figure(cases: list[tuple[str, Trajectory]], path: str) -> None:
 
     fig = plt.figure(figsize=(9, 9.5))
     top = fig.add_subplot(3, 1, 1)
-    side = fig.add_subplot(3, 1, 2, sharex=top)
+    side = fig.add_subplot(3, 1, 2)
     speed = fig.add_subplot(3, 1, 3)
     for label, trajectory in cases:
         position = trajectory.position
@@ -103,7 +103,7 @@ def comparison_figure(cases: list[tuple[str, Trajectory]], path: str) -> None:
     top.set_ylabel("z across the pitch (m)")
     top.set_title("top view (o touchdown, s rest)")
     top.invert_yaxis()
-    top.set_aspect("equal", adjustable="datalim")
+    top.set_aspect("equal", adjustable="box")
     top.grid(True, alpha=0.3)
     top.legend(loc="best", fontsize=8)
     side.set_xlabel("x along the pitch (m)")
