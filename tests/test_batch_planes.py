@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from soccer_casadi.batch import plane_table, simulate_batch
+from soccer_casadi.config import load_ground
 from soccer_casadi.optimal import plane_crossing
-from soccer_casadi.params import STANDARD_GRAVITY, Air, Kick, ParameterError, Scenario, Settings
+from soccer_casadi.params import STANDARD_GRAVITY, Air, Ball, Kick, ParameterError, Scenario, Settings
 from soccer_casadi.simulate import simulate
 
 VACUUM = Air(cd=0.0, lift="none", spin_decay=0.0)
@@ -55,6 +56,23 @@ def test_crossings_match_simulate(air):
             assert crossing is not None
             assert abs(result.plane_t[i, k] - crossing[0]) < TIME_TOLERANCE
             np.testing.assert_allclose(result.plane_position[i, k], crossing[1], atol=POSITION_TOLERANCE, rtol=0)
+
+
+def test_crossings_on_the_ground_match_simulate():
+    # a ball rolled along the turf, skidding first (its spin is not aligned
+    # with its path): the planes are crossed in CONTACT or ROLL, located on the
+    # quintic interpolant of short steps rather than on a flight's dense output
+    ground = load_ground("turf")
+    wz = -5.0 / (Ball().diameter / 2)
+    planes = [(1.0, 0.0, 3.0), (0.8, 0.6, 2.0)]
+    result = simulate_batch([5.0], [0.0], [10.0], [0.0, 0.0, wz], ground=ground, planes=planes, t_end=10.0)
+    kick = Kick(v0=5.0, theta_deg=0.0, beta_deg=10.0, spin=(0.0, 0.0, wz))
+    trajectory = simulate(Scenario(ground=ground, kick=kick, settings=Settings(t_end=10.0, dt=1e-3)))
+    assert result.count("rolling")[0] == 1 and trajectory.events_of("rolling")
+    for k, (nx, nz, d) in enumerate(planes):
+        t, position = plane_crossing(trajectory, (nx, 0.0, nz), d)
+        assert abs(result.plane_t[0, k] - t) < TIME_TOLERANCE
+        np.testing.assert_allclose(result.plane_position[0, k], position, atol=POSITION_TOLERANCE, rtol=0)
 
 
 @pytest.mark.parametrize(
