@@ -59,9 +59,9 @@ def test_crossings_match_simulate(air):
 
 
 def test_crossings_on_the_ground_match_simulate():
-    # a ball rolled along the turf, skidding first (its spin is not aligned
-    # with its path): the planes are crossed in CONTACT or ROLL, located on the
-    # quintic interpolant of short steps rather than on a flight's dense output
+    # a ball rolled along the turf, skidding for 0.06 s first (its spin is not
+    # aligned with its path): the planes are crossed in ROLL, located on the
+    # quintic interpolant of its steps, whose events use Newton on the RK step
     ground = load_ground("turf")
     wz = -5.0 / (Ball().diameter / 2)
     planes = [(1.0, 0.0, 3.0), (0.8, 0.6, 2.0)]
