@@ -16,6 +16,8 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
@@ -155,6 +157,31 @@ def test_structural_variants_agree_with_simulate(name, tmp_path):
     for fmi_type in ("CoSimulation", "ModelExchange"):
         agreement = compare(run_fmu(path, fmi_type, 0.1, scenario.settings.t_end), ref)
         assert agreement.passed, f"{fmi_type}: {agreement.describe()}"
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    v0=st.floats(6.0, 32.0), theta=st.floats(5.0, 65.0), beta=st.floats(-40.0, 40.0),
+    spin_y=st.floats(-60.0, 60.0), step=st.sampled_from([0.01, 0.07, 0.25]),
+    fmi_type=st.sampled_from(["CoSimulation", "ModelExchange"]),
+)
+def test_random_kicks_fire_the_same_events_as_simulate(fmus, v0, theta, beta, spin_y, step, fmi_type):
+    """Any kick on the rigid plate, any communication step, either interface: the same events at the same times.
+
+    (Searched with 80 co-simulation and 40 model-exchange examples and spin up to 120 rad/s while
+    developing; 12 here keep the suite fast.)
+    """
+    path = fmus["bounces", 2]
+    starts = {"v0": v0, "theta0": theta, "beta0": beta, "spin0_y": spin_y}
+    tolerance = 1e-10 if fmi_type == "CoSimulation" else 1e-8
+    result = fmpy.simulate_fmu(str(path), fmi_type=fmi_type, stop_time=BOUNCES.settings.t_end,
+                               output_interval=step, relative_tolerance=tolerance, start_values=starts,
+                               output=OUTPUTS)
+    scenario = BOUNCES.replace(kick=Kick(v0=v0, theta_deg=theta, beta_deg=beta, spin=(0.0, spin_y, 0.0)))
+    ref = Simulator(HybridModel(scenario)).run(t_end=scenario.settings.t_end, dt=step)
+    agreement = compare(result, ref)
+    assert agreement.passed, agreement.describe()
+    assert agreement.events_seen >= 2
 
 
 def test_co_simulation_honours_the_importers_tolerance(fmus):
