@@ -236,7 +236,6 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
         f"#define SM_NQ {len(params)}",
         f"#define SM_N_KICK {N_KICK_PARAMETERS}",
         f"#define SM_N_PHASES {_N_PHASES}",
-        f"#define SM_HAS_KICK_PHASE {int(model.scenario.kick.duration > 0)}",
         *(f"#define SM_SZ_{k} {v}" for k, v in sizes.items()),
         f"#define SM_VR_STATES {interface.first_vr('state')}",
         f"#define SM_VR_DERIVATIVES {interface.first_vr('derivative')}",
