@@ -97,8 +97,9 @@ ScStatus sc_get_real(SoccerInstance *inst, unsigned vr, double *value) {
         if (sc_event_indicators(inst, z) != SC_OK) return SC_ERROR;
         *value = z[vr - SM_VR_INDICATORS];
     } else {
-        sc_log(inst, SC_ERROR, "logStatusError", "unknown real value reference %u (valid: 0 to %d except %d)", vr,
-               SM_VR_END - 1, SM_VR_PHASE);
+        sc_log(inst, SC_ERROR, "logStatusError",
+               "unknown real value reference %u (valid: 0 to %d except the integers %d and %d)", vr, SM_VR_END - 1,
+               SM_VR_PHASE, SM_VR_EVENT_COUNT);
         return SC_ERROR;
     }
     return SC_OK;
@@ -122,12 +123,18 @@ static ScStatus check_parameter(SoccerInstance *inst, int i, double value) {
 ScStatus sc_set_real(SoccerInstance *inst, unsigned vr, double value) {
     SoccerSnapshot *s = &inst->s;
     if (!sc_is_real_vr(vr)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "unknown real value reference %u (valid: 0 to %d except %d)", vr,
-               SM_VR_END - 1, SM_VR_PHASE);
+        sc_log(inst, SC_ERROR, "logStatusError",
+               "unknown real value reference %u (valid: 0 to %d except the integers %d and %d)", vr, SM_VR_END - 1,
+               SM_VR_PHASE, SM_VR_EVENT_COUNT);
         return SC_ERROR;
     }
     if (!isfinite(value)) {
         sc_log(inst, SC_ERROR, "logStatusError", "value reference %u: %g is not a finite number", vr, value);
+        return SC_ERROR;
+    }
+    if (vr == 0) {
+        sc_log(inst, SC_ERROR, "logStatusError",
+               "time cannot be set as a value: the importer sets it with SetTime (ME) or DoStep (CS)");
         return SC_ERROR;
     }
     if (vr >= SM_VR_INPUTS && vr < SM_VR_INPUTS + 3) {
@@ -187,8 +194,8 @@ ScStatus sc_initialize(SoccerInstance *inst, int lock) {
     if (!lock) return SC_OK;
     s->initialized = 1;
     arm_guards(inst);
-    sc_log(inst, SC_OK, "logEvents", "initialised at t = %g s in phase %d, v = (%g, %g, %g) m/s", s->t, s->phase,
-           s->x[3], s->x[4], s->x[5]);
+    sc_log(inst, SC_OK, "logEvents", "initialised at t = %g s in phase %s, v = (%g, %g, %g) m/s", s->t,
+           SM_PHASE_NAMES[s->phase], s->x[3], s->x[4], s->x[5]);
     return SC_OK;
 }
 
@@ -232,7 +239,8 @@ ScStatus sc_directional(SoccerInstance *inst, const unsigned *unknowns, size_t n
     }
     apply_inputs(s);
     if (sm_jacobian(s->stopped ? SM_FLIGHT : s->phase, s->t, s->x, s->p, J)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "the Jacobian of phase %d is not finite at t = %g s", s->phase, s->t);
+        sc_log(inst, SC_ERROR, "logStatusError", "the Jacobian of phase %s is not finite at t = %g s",
+               SM_PHASE_NAMES[s->phase], s->t);
         return SC_ERROR;
     }
     if (s->stopped) /* the ball no longer moves */
@@ -261,8 +269,8 @@ ScStatus sc_derivatives(SoccerInstance *inst, double *xdot) {
     }
     apply_inputs(s);
     if (sm_rhs(s->phase, s->t, s->x, s->p, xdot)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "the right-hand side of phase %d is not finite at t = %g s", s->phase,
-               s->t);
+        sc_log(inst, SC_ERROR, "logStatusError", "the right-hand side of phase %s is not finite at t = %g s",
+               SM_PHASE_NAMES[s->phase], s->t);
         return SC_ERROR;
     }
     return SC_OK;
@@ -276,7 +284,8 @@ ScStatus sc_event_indicators(SoccerInstance *inst, double *z) {
     }
     apply_inputs(s);
     if (sm_guards(s->phase, s->t, s->x, s->p, z)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "the guards of phase %d are not finite at t = %g s", s->phase, s->t);
+        sc_log(inst, SC_ERROR, "logStatusError", "the guards of phase %s are not finite at t = %g s",
+               SM_PHASE_NAMES[s->phase], s->t);
         return SC_ERROR;
     }
     return SC_OK;
@@ -295,17 +304,18 @@ ScStatus sc_fire(SoccerInstance *inst, int j) {
     SoccerSnapshot *s = &inst->s;
     double x_plus[SM_NX];
     int next, before = s->phase;
+    const char *event = SM_GUARD_NAMES[before * SM_NZ + j];
     if (sm_reset(s->phase, j, s->t, s->x, s->p, x_plus, &next)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "the reset of guard %d in phase %d failed at t = %.15g s", j,
-               s->phase, s->t);
+        sc_log(inst, SC_ERROR, "logStatusError", "the reset of %s in phase %s failed at t = %.15g s", event,
+               SM_PHASE_NAMES[before], s->t);
         return SC_ERROR;
     }
     s->n_events++;
     s->last_event_time = s->t;
     if (next == SM_STOP) {
         s->stopped = 1;
-        sc_log(inst, SC_OK, "logEvents", "t = %.12g s: guard %d of phase %d fired: the simulation ends", s->t, j,
-               before);
+        sc_log(inst, SC_OK, "logEvents", "t = %.12g s: %s in phase %s at (%g, %g, %g) m: the simulation ends", s->t,
+               event, SM_PHASE_NAMES[before], s->x[0], s->x[1], s->x[2]);
         return SC_OK;
     }
     memcpy(s->x, x_plus, sizeof x_plus);
@@ -313,8 +323,8 @@ ScStatus sc_fire(SoccerInstance *inst, int j) {
     s->fresh = 1;
     for (int k = 0; k < SM_NZ; k++) s->disarmed[k] = 0;
     if (!SM_GUARD_SWITCHING[before * SM_NZ + j]) s->disarmed[j] = 1;
-    sc_log(inst, SC_OK, "logEvents", "t = %.12g s: guard %d of phase %d fired, now phase %d at (%g, %g, %g) m", s->t,
-           j, before, next, s->x[0], s->x[1], s->x[2]);
+    sc_log(inst, SC_OK, "logEvents", "t = %.12g s: %s, %s -> %s at (%g, %g, %g) m", s->t, event,
+           SM_PHASE_NAMES[before], SM_PHASE_NAMES[next], s->x[0], s->x[1], s->x[2]);
     return SC_OK;
 }
 
@@ -328,7 +338,8 @@ ScStatus sc_event_update(SoccerInstance *inst, int *again, int *terminate, int *
     if (s->stopped) return SC_OK;
     apply_inputs(s);
     if (sm_guards(s->phase, s->t, s->x, s->p, g) || sm_rates(s->phase, s->t, s->x, s->p, r)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "the guards of phase %d are not finite at t = %g s", s->phase, s->t);
+        sc_log(inst, SC_ERROR, "logStatusError", "the guards of phase %s are not finite at t = %g s",
+               SM_PHASE_NAMES[s->phase], s->t);
         return SC_ERROR;
     }
     j = firing_guard(s, g, r);

@@ -167,8 +167,8 @@ ScStatus solver_advance(SoccerInstance *inst, double t_end) {
         if (error > 1) {
             h = hs * factor;
             if (h < 1e-14 * fmax(1.0, fabs(s->t))) {
-                sc_log(inst, SC_ERROR, "logStatusError", "step size underflow at t = %.15g s in phase %d", s->t,
-                       s->phase);
+                sc_log(inst, SC_ERROR, "logStatusError", "step size underflow at t = %.15g s in phase %s", s->t,
+                       SM_PHASE_NAMES[s->phase]);
                 return SC_ERROR;
             }
             continue;
@@ -198,7 +198,7 @@ ScStatus solver_advance(SoccerInstance *inst, double t_end) {
     sc_log(inst, SC_ERROR, "logStatusError", "too many internal steps before t = %g s", t_end);
     return SC_ERROR;
 failed:
-    sc_log(inst, SC_ERROR, "logStatusError", "the model functions of phase %d are not finite at t = %.15g s",
-           s->phase, s->t);
+    sc_log(inst, SC_ERROR, "logStatusError", "the model functions of phase %s are not finite at t = %.15g s",
+           SM_PHASE_NAMES[s->phase], s->t);
     return SC_ERROR;
 }

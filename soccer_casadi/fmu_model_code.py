@@ -212,10 +212,12 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
     params = interface.of_kind("parameter")
     n_guards = [len(model.phases[Phase(k)].guards) if Phase(k) in model.phases else 0 for k in range(_N_PHASES)]
     nz = interface.n_event_indicators
-    switching = []
+    switching: list[int] = []
+    guard_names: list[str] = []
     for k in range(_N_PHASES):
         guards = model.phases[Phase(k)].guards if Phase(k) in model.phases else ()
         switching += [int(g.switching) for g in guards] + [1] * (nz - len(guards))
+        guard_names += [g.name for g in guards] + ["unused"] * (nz - len(guards))
     max_step = [model.phases[Phase(k)].max_step if Phase(k) in model.phases else 0.0 for k in range(_N_PHASES)]
     sign_code = {"positive": 2, "nonnegative": 1}
     signs = [sign_code.get(PARAMETER_SIGN.get(v.name, ""), 0) for v in params]
@@ -257,6 +259,8 @@ def config_header(model: HybridModel, interface: FmuInterface, functions: list[c
         _c_array("double", "SM_P_NOMINAL", list(model.layout.values()), _c_double),
         _c_array("int", "SM_N_GUARDS", n_guards),
         _c_array("int", "SM_GUARD_SWITCHING", switching),
+        _c_array("char *const", "SM_GUARD_NAMES", guard_names, _c_string),
+        _c_array("char *const", "SM_PHASE_NAMES", [p.name.lower() for p in Phase], _c_string),
         _c_array("double", "SM_MAX_STEP", max_step, _c_double),
         "#endif",
         "",

@@ -150,6 +150,9 @@ SCRIPT = textwrap.dedent(
         else:
             fmu.enterInitializationMode(tolerance=-1e-6)
 
+    def case_set_time_as_a_value(fmu):
+        set_real(fmu, [0], [1.0])
+
     def case_wrong_token(fmu):
         fresh(token="{00000000-0000-0000-0000-000000000000}")
 
@@ -196,6 +199,7 @@ EXPECTED_MESSAGE = {
     "me_states_in_event_mode": "not allowed in the current state",
     "derivative_with_respect_to_a_parameter": "is not a state or an input",
     "tolerance_out_of_range": "tolerance -1e-06 is outside",
+    "set_time_as_a_value": "time cannot be set as a value",
     "wrong_token": "wrong",
 }
 
