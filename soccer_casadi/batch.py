@@ -170,19 +170,23 @@ class BatchResult:
         return self.event_counts[:, EVENT_KINDS.index(kind)]
 
 
-#: FLIGHT steps (s) for a smooth right-hand side (quadratic drag, no lift) and
-#: for the others; measured against simulate() at 1e-10 on random kicks: 0.4 s
-#: gives ~0.02 mm and 1e-6 s without lift, but 0.3 mm and 3e-5 s with the
-#: power-law lift of spinning kicks (S^0.66 is not smooth at S = 0); 0.05 s
-#: gives ~0.02 mm and 1e-6 s with the C_L(S) table.
+#: FLIGHT steps (s), measured against simulate() at 1e-10 on random spinning
+#: kicks (landing and apex, worst of 8-150 kicks): quadratic drag without lift
+#: and a constant wind is smooth, 0.4 s gives 0.02 mm and 1e-6 s; with the
+#: power-law lift, 0.2 s gives 0.005 mm and 6e-7 s (0.4 s: 2e-5 s); with the
+#: C_L(S) table, 0.05 s gives 0.03 mm and 1.4e-6 s (0.1 s: 7e-6 s). The
+#: other laws have kinks in the state or in time: the log wind profile at
+#: 0.4 s is 2 cm off, at 0.05 s 0.13 mm and 2e-6 s.
 SMOOTH_FLIGHT_STEP = 0.4
+POWER_LIFT_FLIGHT_STEP = 0.2
 KINKED_FLIGHT_STEP = 0.05
 
 
 def default_flight_step(air: Air) -> float:
-    """The FLIGHT step (s) for this air model: long if its forces are smooth in the state."""
-    smooth = air.drag == "quadratic" and air.lift == "none"
-    return SMOOTH_FLIGHT_STEP if smooth else KINKED_FLIGHT_STEP
+    """The FLIGHT step (s) for this air model: long if its forces are smooth in the state and time."""
+    if air.drag != "quadratic" or air.wind_profile != "constant":
+        return KINKED_FLIGHT_STEP
+    return {"none": SMOOTH_FLIGHT_STEP, "power": POWER_LIFT_FLIGHT_STEP}.get(air.lift, KINKED_FLIGHT_STEP)
 
 
 @lru_cache(maxsize=32)
