@@ -28,14 +28,19 @@ at once, one OpenMP thread per share of the kicks:
   Newton iteration on the guard's own quintic to 1e-10 s; a passive guard
   (``sc_passive``: the apex) is recorded there and the step goes on, so only
   switching events end a step;
+* kicks are run in blocks of 64 per OpenMP task and, with ``SC_LANES``
+  defined, SC_LANES at a time: the kicks whose next step is in the same phase
+  are advanced together by one vectorised lane step (``sc_lanes_adv``), and
+  each kick's event logic (``sc_plan`` before a step, ``sc_complete`` after
+  it, ``sc_fire``) runs on its own between lane steps;
 * plane crossings: for each of P vertical planes n_x x + n_z z = d given per
   kick, the first time the ball centre goes from n.x < d to n.x >= d, and
   where, located on the same quintic interpolant of the step (a step that
   crosses a plane and comes back is not seen).
 
-The dispatch functions ``sc_advance``, ``sc_guards``, ``sc_jet``, ``sc_reset``
-and the tables ``sc_ng``, ``sc_kind``, ``sc_switching``, ``sc_passive``,
-``sc_dense`` come from
+The dispatch functions ``sc_advance``, ``sc_guards``, ``sc_jet``, ``sc_reset``,
+``sc_lanes_adv`` and the tables ``sc_ng``, ``sc_kind``, ``sc_switching``,
+``sc_passive``, ``sc_dense``, ``sc_laned`` come from
 :mod:`soccer_casadi.batch_codegen`.
 """
 
