@@ -5,9 +5,11 @@ returns a :class:`KickSolution` you can sample and that has been re-simulated
 with the exact-event :class:`~soccer_casadi.simulate.Simulator` (its
 ``verified`` dict says whether each constraint holds there). The flight is the
 hybrid model's own FLIGHT phase, transcribed by
-:class:`~soccer_casadi.optimal_transcription.MultipleShooting` into legs with
-free durations (one leg per obstacle plane, then one to the target) and solved
-by IPOPT through ``casadi.Opti``.
+:class:`~soccer_casadi.optimal_transcription.SingleShooting` (default, solved
+by CasADi's SQP method) or
+:class:`~soccer_casadi.optimal_transcription.MultipleShooting` (IPOPT) into
+legs with free durations (one leg per obstacle plane, then one to the target)
+through ``casadi.Opti``.
 
 Decision variables are the launch speed v0 (m/s), the angles theta and beta
 (radians inside, degrees outside), the spin (rad/s, when the model's flight
@@ -25,7 +27,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import casadi as ca
@@ -35,13 +37,11 @@ from .components import Phase
 from .hybrid import NX, HybridModel
 from .kick import velocity_components
 from .optimal_transcription import (
-    QUIET_IPOPT,
-    WARM_IPOPT,
     CompiledSolver,
     SolverReport,
-    MultipleShooting,
     PhaseDynamics,
-    ShootingLegs,
+    SingleShooting,
+    Transcription,
     compiled,
     rollout_legs,
 )
@@ -355,7 +355,7 @@ class FlightProblem:
         return (type(self).__name__, self.n_legs, self.objective_name)
 
     # -- solving --------------------------------------------------------------
-    def _build(self, method: MultipleShooting, verbose: bool, warm: bool) -> CompiledSolver:
+    def _build(self, method: Transcription, verbose: bool, warm: bool) -> CompiledSolver:
         started = time.perf_counter()
         opti = ca.Opti()
         p = opti.parameter(self.model.p.numel())
@@ -366,30 +366,30 @@ class FlightProblem:
         v0, theta, beta, spin = opti.variable(), opti.variable(), opti.variable(), opti.variable(3)
         velocity = velocity_components(v0, theta, beta)
         x_start = ca.vertcat(start, velocity, spin)
-        legs = ShootingLegs(opti, self.dynamics, p, x_start, 0.0, self.n_legs, method)
+        legs = method.legs(opti, self.dynamics, p, x_start, 0.0, self.n_legs)
         opti.subject_to(opti.bounded(0.0, v0, bounds[0]))
         opti.subject_to(opti.bounded(bounds[1], theta, bounds[2]))
         opti.subject_to(opti.bounded(bounds[3], beta, bounds[4]))
         opti.subject_to(opti.bounded(-bounds[5], spin, bounds[5]))
         opti.subject_to(opti.bounded(MIN_LEG_DURATION, legs.durations, MAX_LEG_DURATION))
-        opti.subject_to(legs.heights() >= 0.0)
+        heights = legs.heights()
+        if heights.numel():
+            opti.subject_to(heights >= 0.0)
         kick = {"v0": v0, "theta": theta, "beta": beta, "spin": spin, "velocity": velocity}
         opti.minimize(self._formulate(opti, kick, legs, data, p))
-        ipopt = {} if verbose else dict(QUIET_IPOPT)
-        if warm:
-            ipopt.update(WARM_IPOPT)
-        opti.solver("ipopt", {"expand": method.expand, "print_time": verbose, "detect_simple_bounds": True, "calc_lam_p": False}, ipopt)
-        variables = [v0, theta, beta, spin, legs.durations, *legs.nodes]
+        opti.solver(*method.solver_setup(verbose, warm))
+        variables = [v0, theta, beta, spin, *legs.variables]
         inputs = [p, start, bounds, *data.values(), *variables, opti.lam_g]
-        outputs = [*variables, opti.lam_g, opti.f]
+        outputs = [v0, theta, beta, spin, legs.durations, *legs.nodes, opti.lam_g, opti.f]
         function = opti.to_function(f"solve_{type(self).__name__}", inputs, outputs)
-        return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - started)
+        return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - started, len(variables))
 
-    def _compiled(self, method: MultipleShooting, verbose: bool, warm: bool) -> tuple[CompiledSolver, bool]:
+    def _compiled(self, method: Transcription, verbose: bool, warm: bool) -> tuple[CompiledSolver, bool]:
+        warm = warm and method.warm_matters()
         key = (self._structure(), self.dynamics.signature, method, verbose, warm)
         return compiled(key, lambda: self._build(method, verbose, warm))
 
-    def _guess(self, elevation_deg: float, p: np.ndarray, method: MultipleShooting) -> list:
+    def _guess(self, elevation_deg: float, p: np.ndarray, method: Transcription) -> list:
         distance, beta = self._aim()
         theta = math.radians(elevation_deg)
         g = self.scenario.air.gravity
@@ -402,7 +402,7 @@ class FlightProblem:
 
     def solve(
         self,
-        method: MultipleShooting | None = None,
+        method: Transcription | None = None,
         starts: Sequence[float] = DEFAULT_START_ELEVATIONS,
         verbose: bool = False,
         warm_start: KickSolution | None = None,
@@ -412,8 +412,11 @@ class FlightProblem:
 
         Parameters
         ----------
-        method : MultipleShooting, optional
-            Transcription (default ``MultipleShooting()``: 5 intervals x 2 RK4 steps per leg).
+        method : SingleShooting or MultipleShooting, optional
+            Transcription and NLP solver (default ``SingleShooting()``: 5 intervals x 2 RK4
+            steps per leg, SQP). Where the SQP method fails from a start, IPOPT solves the
+            same transcription from that start again (it also tells an infeasible problem
+            apart) and a note says so.
         starts : sequence of float
             Starting elevations (degrees) of the multi-start.
         verbose : bool
@@ -427,17 +430,20 @@ class FlightProblem:
         -------
         KickSolution
         """
-        method = method or MultipleShooting()
+        method = method or SingleShooting()
         if not starts and warm_start is None:
             raise ParameterError("give at least one starting elevation")
-        p = self.model.layout.values()
-        solver, built = self._compiled(method, verbose, warm_start is not None)
-        fixed = [p, self.start, self.bounds.vector(self.dynamics.spin_matters), *self._data().values()]
-        if warm_start is not None:
-            guesses = [(None, warm_start.raw[:-1])]
-        else:
-            guesses = [(float(e), self._guess(float(e), p, method) + [np.zeros(solver.ng)]) for e in starts]
-        results = [(elevation, *solver.call([*fixed, *guess], built)) for elevation, guess in guesses]
+        results = self._solve_starts(method, starts, verbose, warm_start)
+        fallback = []
+        failed = [i for i, (_, _, r) in enumerate(results) if not r.success]
+        if method.solver == "sqp" and failed and warm_start is None:
+            again = self._solve_starts(replace(method, solver="ipopt"), [results[i][0] for i in failed], verbose, None)
+            for i, redo in zip(failed, again):
+                fallback.append(f"start {results[i][0]:g} deg: SQP ended with {results[i][2].status}; IPOPT solved it again")
+                results[i] = redo
+        elif method.solver == "sqp" and failed:
+            fallback.append(f"the warm-started SQP ended with {results[0][2].status}; IPOPT solved it again")
+            results = self._solve_starts(replace(method, solver="ipopt"), starts, verbose, warm_start)
         summary = [
             {"theta_guess": e, "status": r.status, "objective": self._objective_of(o), "iterations": r.iterations}
             for e, o, r in results
@@ -446,7 +452,8 @@ class FlightProblem:
         pool = succeeded or list(range(len(results)))
         best = min(pool, key=lambda i: float(results[i][1][-1]))
         _, out, report = results[best]
-        solution = self._solution(out, report, method, p)
+        solution = self._solution(out, report, method, self.model.layout.values())
+        solution.notes.extend(fallback)
         solution.starts, solution.chosen_start = summary, best
         best_value = float(results[best][1][-1])
         others = [i for i in succeeded if abs(float(results[i][1][-1]) - best_value) > 1e-6 * max(1.0, abs(best_value))]
@@ -460,7 +467,22 @@ class FlightProblem:
             solution.verified = self._verify(solution, trajectory)
         return solution
 
-    def _solution(self, out, report: SolverReport, method: MultipleShooting, p: np.ndarray) -> KickSolution:
+    def _solve_starts(self, method: Transcription, starts: Sequence[float], verbose: bool, warm_start: KickSolution | None) -> list:
+        """``(elevation, outputs, report)`` of each start (one, from ``warm_start``, if given)."""
+        p = self.model.layout.values()
+        solver, built = self._compiled(method, verbose, warm_start is not None)
+        fixed = [p, self.start, self.bounds.vector(self.dynamics.spin_matters), *self._data().values()]
+        if warm_start is not None:
+            if warm_start.raw[-2].numel() != solver.ng:
+                raise ParameterError("warm_start comes from another transcription of the problem; solve it with the same method")
+            guesses = [(None, warm_start.raw[: solver.n_variables] + [warm_start.raw[-2]])]
+        else:
+            guesses = [
+                (float(e), self._guess(float(e), p, method)[: solver.n_variables] + [np.zeros(solver.ng)]) for e in starts
+            ]
+        return [(elevation, *solver.call([*fixed, *guess], built)) for elevation, guess in guesses]
+
+    def _solution(self, out, report: SolverReport, method: Transcription, p: np.ndarray) -> KickSolution:
         v0, theta, beta = (float(out[i]) for i in range(3))
         spin = np.asarray(out[3]).reshape(-1)
         durations = np.asarray(out[4]).reshape(-1)

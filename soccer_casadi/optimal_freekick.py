@@ -34,7 +34,7 @@ from .optimal import (
     plane_crossing,
     touchdowns_before,
 )
-from .optimal_transcription import MultipleShooting
+from .optimal_transcription import Transcription
 from .params import ParameterError, Scenario
 from .trajectory import Trajectory
 
@@ -185,7 +185,7 @@ class FreeKickProblem(FlightProblem):
         at_goal = legs.end_state(1)[0:3]
         opti.subject_to(at_goal[0] == goal[0])
         opti.subject_to(opti.bounded(-goal[2], at_goal[2] - goal[1], goal[2]))
-        opti.subject_to(at_goal[1] <= goal[3])
+        opti.subject_to(opti.bounded(0.0, at_goal[1], goal[3]))  # under the bar, not below the ground
         if self.objective_name == "keeper":
             return -((at_goal[2] - keeper[0]) ** 2 + (at_goal[1] - keeper[1]) ** 2)
         return ca.sum1(legs.durations)
@@ -247,7 +247,7 @@ class FreeKickProblem(FlightProblem):
 def solve_free_kick(
     scenario: Scenario,
     routes: Sequence[str] = ROUTES,
-    method: MultipleShooting | None = None,
+    method: Transcription | None = None,
     starts: Sequence[float] = FREEKICK_START_ELEVATIONS,
     verbose: bool = False,
     **problem,
@@ -258,7 +258,7 @@ def solve_free_kick(
     ----------
     scenario : Scenario
     routes : sequence of {"over", "left", "right"}
-    method : MultipleShooting, optional
+    method : SingleShooting or MultipleShooting, optional
     starts : sequence of float
         Starting elevations (degrees) per route.
     verbose : bool

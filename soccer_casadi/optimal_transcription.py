@@ -1,14 +1,26 @@
-"""Transcription of flight phases for optimisation: written-out RK4 multiple shooting.
+"""Transcription of flight phases for optimisation: written-out RK4 single or multiple shooting.
 
 The physics is the hybrid model's own phase right-hand side
 (``HybridModel.phases[phase].rhs``); nothing is re-derived here. A flight is
 split into *legs* with free durations (the phases are fixed, the durations are
 decision variables): a leg ends where a boundary condition holds (an obstacle
-plane, the goal line, the target). Each leg has ``N`` shooting intervals of
+plane, the goal line, the target). Each leg has ``N`` intervals of
 ``substeps`` classical RK4 steps. State components whose derivative is
 structurally zero in the phase (the spin in flight while no component exerts a
 torque) are carried as constants instead of shooting variables; the moment a
 component adds a torque they become shooting states automatically.
+
+Two transcriptions of the same RK4 steps, hence the same discrete optimum:
+
+* :class:`SingleShooting` (the default): the kick and the leg durations are the
+  only decision variables, the node states are expressions of them. A handful
+  of variables, solved by CasADi's ``sqpmethod`` with the dense QP solver
+  ``qrqp`` and a limited-memory Hessian, has far less overhead per solve than
+  IPOPT (bench/results/optimal.md).
+* :class:`MultipleShooting`: the node states are decision variables too,
+  tied by continuity constraints; solved by IPOPT by default.
+
+Either takes ``solver="sqp"`` or ``solver="ipopt"``.
 
 Built solvers are cached by the structure of the problem (the serialised
 right-hand side plus the problem's shape), so a second problem of the same
@@ -30,6 +42,23 @@ from .params import ParameterError
 
 #: IPOPT options that silence its banner and output.
 QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
+#: NLP solvers a transcription can use: CasADi's SQP method (``sqpmethod`` + ``qrqp``) or IPOPT.
+NLP_SOLVERS = ("sqp", "ipopt")
+#: Hessians of the Lagrangian: exact (by AD) or limited-memory BFGS.
+HESSIANS = ("limited-memory", "exact")
+#: Convergence tolerances of the SQP method: primal (constraint residual, m or
+#: m/s) and dual (stationarity). Tighter than IPOPT's scaled 1e-8 so that both
+#: solvers give one optimum to 1e-6 (tests/test_optimal_methods.py).
+SQP_TOLERANCES = {"tol_pr": 1e-10, "tol_du": 1e-10}
+#: Iteration limit of the SQP method (it converges in 5-15 iterations on the kick problems).
+SQP_MAX_ITER = 100
+#: Options that silence the SQP method and its QP solver.
+QUIET_SQP = {
+    "print_header": False,
+    "print_iteration": False,
+    "print_status": False,
+    "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
+}
 #: IPOPT options for a warm start from a previous primal-dual solution.
 WARM_IPOPT = {
     "warm_start_init_point": "yes",
@@ -43,35 +72,114 @@ WARM_IPOPT = {
 
 
 @dataclass(frozen=True)
-class MultipleShooting:
-    """Written-out RK4 multiple shooting with free leg durations.
+class Transcription:
+    """What every transcription shares: RK4 steps per leg and the NLP solver.
 
     Attributes
     ----------
     N : int
-        Shooting intervals per leg.
+        Intervals per leg (shooting intervals, or node spacing of the sampled states).
     substeps : int
-        RK4 steps per shooting interval. The default 5 x 2 takes the same ten
-        RK4 steps per leg as 10 x 1 (same answer) with half the shooting
-        variables, so IPOPT's iterations are cheaper.
-    expand : bool
-        Expand the NLP into scalar expressions (SX) before IPOPT. Building
-        takes ~3x longer, each solve ~1.5x less; for one-off solves leave it
-        off, for many solves of one structure turn it on
-        (bench/results/optimal.md).
+        RK4 steps per interval. The default 5 x 2 takes ten RK4 steps per leg.
+    solver : {"sqp", "ipopt"}
+        CasADi's ``sqpmethod`` with the QP solver ``qrqp``, or IPOPT.
+    hessian : {"limited-memory", "exact"}
+        Hessian of the Lagrangian: BFGS updates (cheaper to build) or exact by AD.
     """
 
     N: int = 5
     substeps: int = 2
-    expand: bool = True
+    solver: str = "sqp"
+    hessian: str = "limited-memory"
 
     def __post_init__(self) -> None:
+        name = type(self).__name__
+        for field_name in ("N", "substeps"):
+            value = getattr(self, field_name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(f"{name}.{field_name} must be an integer >= 1, got {value!r}")
+        if self.solver not in NLP_SOLVERS:
+            raise ParameterError(f"{name}.solver must be one of {', '.join(NLP_SOLVERS)}, got {self.solver!r}")
+        if self.hessian not in HESSIANS:
+            raise ParameterError(f"{name}.hessian must be one of {', '.join(HESSIANS)}, got {self.hessian!r}")
+
+    #: Expand the NLP into scalar expressions (SX) before solving.
+    expand = True
+
+    def legs(self, opti: ca.Opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int):
+        """The legs of this transcription added to ``opti``."""
+        raise NotImplementedError
+
+    def solver_setup(self, verbose: bool, warm: bool) -> tuple[str, dict, dict]:
+        """``(plugin, nlpsol options, plugin options)`` for ``casadi.Opti.solver``.
+
+        ``warm``: the solve starts from a previous primal-dual solution (IPOPT
+        then gets its warm-start options; the SQP method needs none).
+        """
+        common = {"expand": self.expand, "print_time": verbose, "detect_simple_bounds": True, "calc_lam_p": False}
+        if self.solver == "ipopt":
+            ipopt = {} if verbose else dict(QUIET_IPOPT)
+            if warm:
+                ipopt.update(WARM_IPOPT)
+            if self.hessian == "limited-memory":
+                ipopt["hessian_approximation"] = "limited-memory"
+            return "ipopt", common, ipopt
+        sqp = {**common, **SQP_TOLERANCES, "max_iter": SQP_MAX_ITER, "qpsol": "qrqp", "error_on_fail": False}
+        sqp["hessian_approximation"] = self.hessian
+        if not verbose:
+            sqp.update(QUIET_SQP)
+        return "sqpmethod", sqp, {}
+
+    def warm_matters(self) -> bool:
+        """Whether a warm-started solve needs other solver options (a separately built solver)."""
+        return self.solver == "ipopt"
+
+
+@dataclass(frozen=True)
+class SingleShooting(Transcription):
+    """Written-out RK4 single shooting with free leg durations (the default).
+
+    The node states are expressions of the kick and the durations, expanded
+    into one scalar (SX) expression graph. See :class:`Transcription` for the
+    attributes; the default solver is ``"sqp"``.
+    """
+
+    def legs(self, opti: ca.Opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int) -> "SingleShootingLegs":
+        return SingleShootingLegs(opti, dynamics, p, x_start, t_start, n_legs, self)
+
+
+@dataclass(frozen=True)
+class MultipleShooting(Transcription):
+    """Written-out RK4 multiple shooting with free leg durations.
+
+    Attributes
+    ----------
+    N, substeps : int
+        Shooting intervals per leg, RK4 steps per interval. The default 5 x 2
+        takes the same ten RK4 steps per leg as 10 x 1 (same answer) with half
+        the shooting variables, so IPOPT's iterations are cheaper.
+    expand : bool
+        Expand the NLP into scalar expressions (SX) before solving. Building
+        takes ~3x longer, each solve ~1.5x less; for one-off solves leave it
+        off, for many solves of one structure turn it on
+        (bench/results/optimal.md).
+    solver : {"ipopt", "sqp"}
+        Default IPOPT.
+    hessian : {"exact", "limited-memory"}
+        Default exact.
+    """
+
+    expand: bool = True
+    solver: str = "ipopt"
+    hessian: str = "exact"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
         if not isinstance(self.expand, bool):
             raise ParameterError(f"MultipleShooting.expand must be True or False, got {self.expand!r}")
-        for name in ("N", "substeps"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ParameterError(f"MultipleShooting.{name} must be an integer >= 1, got {value!r}")
+
+    def legs(self, opti: ca.Opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int) -> "ShootingLegs":
+        return ShootingLegs(opti, dynamics, p, x_start, t_start, n_legs, self)
 
 
 class PhaseDynamics:
@@ -176,7 +284,7 @@ class PhaseDynamics:
         x = np.asarray(x, dtype=float).reshape(-1)
         return x[list(self.moving)], x[list(self.constant)]
 
-    def rollout(self, x0: np.ndarray, p: np.ndarray, t0: float, duration: float, method: MultipleShooting) -> np.ndarray:
+    def rollout(self, x0: np.ndarray, p: np.ndarray, t0: float, duration: float, method: "Transcription") -> np.ndarray:
         """Node states (9, N+1) of one leg from ``x0`` (numeric, for initial guesses and sampling)."""
         step = self.interval(method.substeps)
         xm, xc = self.split(x0)
@@ -204,20 +312,28 @@ class ShootingLegs:
     t_start : float or casadi.MX
         Time at the start of the first leg (s).
     n_legs : int
-    method : MultipleShooting
+    method : Transcription
     """
 
-    def __init__(self, opti: ca.Opti, dynamics: PhaseDynamics, p, x_start, t_start, n_legs: int, method: MultipleShooting) -> None:
+    def __init__(self, opti: ca.Opti, dynamics: PhaseDynamics, p, x_start, t_start, n_legs: int, method: Transcription) -> None:
         self.dynamics = dynamics
         self.method = method
-        N = method.N
-        moving, constant = list(dynamics.moving), list(dynamics.constant)
+        constant = list(dynamics.constant)
         self.constant_values = x_start[constant] if constant else ca.MX(0, 1)
         self.durations = opti.variable(n_legs)
-        self.nodes = [opti.variable(len(moving), N + 1) for _ in range(n_legs)]
-        step = dynamics.interval(method.substeps).map(N)
-        t0 = t_start
-        previous_end = x_start[moving]
+        #: Moving-state nodes (n_moving, N+1) of each leg.
+        self.nodes: list = []
+        #: The legs' decision variables, in the order the solver takes their initial guesses.
+        self.variables: list = [self.durations]
+        self._transcribe(opti, p, x_start[list(dynamics.moving)], t_start)
+
+    def _transcribe(self, opti: ca.Opti, p, start, t_start) -> None:
+        """Multiple shooting: the nodes are decision variables tied by RK4 continuity constraints."""
+        N = self.method.N
+        self.nodes = [opti.variable(len(self.dynamics.moving), N + 1) for _ in range(self.durations.numel())]
+        self.variables += self.nodes
+        step = self.dynamics.interval(self.method.substeps).map(N)
+        t0, previous_end = t_start, start
         for k, X in enumerate(self.nodes):
             H = self.durations[k] / N
             times = t0 + H * ca.DM(np.arange(N)).T
@@ -245,8 +361,39 @@ class ShootingLegs:
         return ca.vertcat(*[ca.vec(X[row, :]) for X in self.nodes])
 
 
+class SingleShootingLegs(ShootingLegs):
+    """Consecutive flight legs with free durations whose node states are RK4 expressions.
 
-def rollout_legs(dynamics: PhaseDynamics, method: MultipleShooting, x0, p, durations) -> list[np.ndarray]:
+    Same parameters and interface as :class:`ShootingLegs`; the only decision
+    variables are the durations. ``heights()`` leaves out the first node (the
+    launch point, fixed by the problem) and the last (the end of the flight,
+    which each problem constrains itself): as constraints they would not
+    depend on the variables, or duplicate a problem's own constraint there,
+    which leaves the SQP method's QPs degenerate.
+    """
+
+    def _transcribe(self, opti: ca.Opti, p, start, t_start) -> None:
+        """Single shooting: the nodes are RK4 expressions of the launch state and the durations."""
+        N = self.method.N
+        step = self.dynamics.interval(self.method.substeps)
+        t0, state = t_start, start
+        for k in range(self.durations.numel()):
+            H = self.durations[k] / N
+            columns = [state]
+            for i in range(N):
+                state = step(t0 + i * H, state, self.constant_values, p, H)
+                columns.append(state)
+            self.nodes.append(ca.horzcat(*columns))
+            t0 = t0 + self.durations[k]
+
+    def heights(self) -> ca.MX:
+        """Height y of the nodes after the launch and before the end of the last leg (m)."""
+        row = self.dynamics.moving.index(1)
+        inner = [ca.vec(X[row, 1:]) for X in self.nodes]
+        return ca.vertcat(*inner)[:-1]
+
+
+def rollout_legs(dynamics: PhaseDynamics, method: Transcription, x0, p, durations) -> list[np.ndarray]:
     """Moving-state nodes (n_moving, N+1) of consecutive legs rolled out from ``x0`` with RK4."""
     nodes, x, t = [], np.asarray(x0, float), 0.0
     for duration in durations:
@@ -305,17 +452,34 @@ class CompiledSolver:
     nx, ng : int
         Number of primal variables and of constraints.
     build_time_s : float
+    n_variables : int
+        How many of the leading outputs are decision variables (their values
+        are the initial guess of a warm start).
     """
 
     function: ca.Function
     nx: int
     ng: int
     build_time_s: float
+    n_variables: int = 0
 
     def call(self, arguments: list, fresh: bool) -> tuple[list, SolverReport]:
-        """Solve once: the outputs and IPOPT's report (``fresh``: the build time counts)."""
+        """Solve once: the outputs and the solver's report (``fresh``: the build time counts).
+
+        An iterate where the model functions give NaN or Inf (an SQP step far
+        outside the flight envelope) ends the solve as failed, status
+        ``Evaluation_Failed``, with the initial guess as outputs.
+        """
         began = time.perf_counter()
-        out = self.function(*arguments)
+        try:
+            out = self.function(*arguments)
+        except RuntimeError as error:
+            if "Evaluation failed" not in str(error):
+                raise
+            elapsed = time.perf_counter() - began
+            guess = [*arguments[len(arguments) - self.n_variables - 1 : -1]]
+            out = [ca.DM(v) for v in guess] + [ca.DM.nan(self.function.size_out(k)) for k in range(len(guess), self.function.n_out())]
+            return out, SolverReport("Evaluation_Failed", False, -1, elapsed, self.build_time_s if fresh else 0.0)
         elapsed = time.perf_counter() - began
         stats = self.function.stats()
         report = SolverReport(
