@@ -268,8 +268,8 @@ class HybridModel:
         )
         dae = {"t": self.t, "x": self.x, "z": z, "p": self.p, "ode": ode, "alg": residual}
         guards = tuple(
-            self._guard(phase, name, g, explicit, reset, switching)
-            for name, g, reset, switching in self._guard_table(phase, z_star)
+            self._guard(phase, index, name, g, explicit, reset, switching)
+            for index, (name, g, reset, switching) in enumerate(self._guard_table(phase, z_star))
         )
         return PhaseModel(phase, rhs, algebraic, dae, force_fn, guards, self._max_step(phase))
 
@@ -283,11 +283,11 @@ class HybridModel:
             return max(self.scenario.kick.duration, 1e-6)
         return FLIGHT_MAX_STEP
 
-    def _guard(self, phase: Phase, name: str, g: ca.SX, explicit: ca.SX, reset, switching: bool) -> Guard:
+    def _guard(self, phase: Phase, index: int, name: str, g: ca.SX, explicit: ca.SX, reset, switching: bool) -> Guard:
         args = [self.t, self.x, self.p]
         rate = ca.jacobian(g, self.t) + ca.jtimes(g, self.x, explicit)
         x_plus, next_phase = reset
-        tag = f"{phase.name.lower()}_{name}"
+        tag = f"{phase.name.lower()}_{index}_{name}"  # unique: CONTACT has two lift-off guards
         return Guard(
             name=name,
             value=ca.Function(f"guard_{tag}", args, [g], ["t", "x", "p"], ["g"]),
