@@ -7,9 +7,6 @@ import json
 from pathlib import Path
 
 from ..cli import UsageError
-from ..sweep import run_sweep
-from ..sweep_spec import load_spec
-from ..sweep_summary import dispersion, dispersion_figure, spot_share_figure, spot_shares
 
 NAME = "sweep"
 HELP = "run a sweep or Monte Carlo study from a spec file into chunked Parquet/CSV"
@@ -30,7 +27,22 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _sweep_modules():
+    """The sweep machinery, which needs the ``sweep`` extra (pyarrow; dask for clusters)."""
+    try:
+        from .. import sweep, sweep_spec, sweep_summary
+    except ModuleNotFoundError as missing:
+        raise UsageError(
+            f"soccer sweep needs {missing.name}: install the sweep extra, pip install 'soccer-casadi[sweep]'"
+        ) from None
+    return sweep, sweep_spec, sweep_summary
+
+
 def run(args: argparse.Namespace) -> int:
+    sweep, sweep_spec, sweep_summary = _sweep_modules()
+    run_sweep, load_spec = sweep.run_sweep, sweep_spec.load_spec
+    dispersion, dispersion_figure = sweep_summary.dispersion, sweep_summary.dispersion_figure
+    spot_share_figure, spot_shares = sweep_summary.spot_share_figure, sweep_summary.spot_shares
     if args.chunk_size is not None and args.chunk_size < 1:
         raise UsageError(f"--chunk-size must be >= 1, got {args.chunk_size}")
     if args.workers < 1:
@@ -41,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
     output = Path(args.output) if args.output else Path(args.spec).with_suffix(".out")
     client = cluster = None
     if args.dask or args.scheduler:
-        from dask.distributed import Client, LocalCluster
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ModuleNotFoundError:
+            raise UsageError("--dask/--scheduler need dask.distributed: pip install 'soccer-casadi[sweep]'") from None
 
         if args.dask:
             cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None)
