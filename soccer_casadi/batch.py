@@ -45,6 +45,7 @@ from .batch_codegen import EVENT_KINDS, METHODS, generate_source
 from .batch_driver import DRIVER_SOURCE
 from .components import Phase
 from .hybrid import NX, HybridModel
+from .kick import velocity_components
 from .params import Air, Ball, Ground, Kick, ParameterError, Scenario, Settings
 
 #: Most events one kick may have before its status says runaway (as in simulate()).
@@ -214,11 +215,7 @@ def _pointer(array: np.ndarray | None, ctype) -> ctypes.c_void_p:
 
 def launch_velocities(v0: np.ndarray, theta_deg: np.ndarray, beta_deg: np.ndarray) -> np.ndarray:
     """(N, 3) launch velocities (v cos t cos b, v sin t, -v cos t sin b), Eqs. 2.2-2.4 (m/s)."""
-    theta = np.radians(theta_deg)
-    beta = np.radians(beta_deg)
-    return np.stack(
-        [v0 * np.cos(theta) * np.cos(beta), v0 * np.sin(theta), -v0 * np.cos(theta) * np.sin(beta)], axis=1
-    )
+    return velocity_components(np.asarray(v0), np.radians(theta_deg), np.radians(beta_deg)).T
 
 
 def _as_column(name: str, value, n: int) -> np.ndarray:

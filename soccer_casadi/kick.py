@@ -29,22 +29,22 @@ def velocity_components(v0, theta, beta):
 
     Parameters
     ----------
-    v0 : float or casadi.SX
-        Speed (m/s).
-    theta, beta : float or casadi.SX
+    v0 : float, numpy.ndarray or casadi.SX
+        Speed (m/s); arrays give one velocity per element.
+    theta, beta : float, numpy.ndarray or casadi.SX
         Projectile and orientation angles (rad).
 
     Returns
     -------
     numpy.ndarray or casadi.SX
-        Velocity (m/s), 3 components.
+        Velocity (m/s): shape (3,) for numbers, (3, ...) for arrays, 3x1 symbolic.
     """
     if isinstance(v0, (ca.SX, ca.MX)) or isinstance(theta, (ca.SX, ca.MX)) or isinstance(beta, (ca.SX, ca.MX)):
         return ca.vertcat(
             v0 * ca.cos(theta) * ca.cos(beta), v0 * ca.sin(theta), -v0 * ca.cos(theta) * ca.sin(beta)
         )
     return np.array(
-        [v0 * math.cos(theta) * math.cos(beta), v0 * math.sin(theta), -v0 * math.cos(theta) * math.sin(beta)]
+        [v0 * np.cos(theta) * np.cos(beta), v0 * np.sin(theta), -v0 * np.cos(theta) * np.sin(beta)]
     )
 
 
@@ -53,6 +53,13 @@ def _as_vector(name: str, value: Sequence[float]) -> np.ndarray:
     if vector.shape != (3,) or not np.all(np.isfinite(vector)):
         raise ParameterError(f"{name} must be three finite numbers, got {value!r}")
     return vector
+
+
+def _check_mass_and_duration(mass: float, duration: float) -> None:
+    if not (math.isfinite(mass) and mass > 0):
+        raise ParameterError(f"mass must be > 0 kg, got {mass!r}")
+    if not (math.isfinite(duration) and duration > 0):
+        raise ParameterError(f"kick duration must be > 0 s, got {duration!r}")
 
 
 def impulse_force(mass: float, v1: Sequence[float], v2: Sequence[float], duration: float) -> np.ndarray:
@@ -67,10 +74,7 @@ def impulse_force(mass: float, v1: Sequence[float], v2: Sequence[float], duratio
     duration : float
         Foot-ball contact time dt (s).
     """
-    if not (math.isfinite(mass) and mass > 0):
-        raise ParameterError(f"mass must be > 0 kg, got {mass!r}")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ParameterError(f"kick duration must be > 0 s, got {duration!r}")
+    _check_mass_and_duration(mass, duration)
     return mass * (_as_vector("v2", v2) - _as_vector("v1", v1)) / duration
 
 
@@ -88,10 +92,7 @@ def launch_velocity(mass: float, force: Sequence[float], v1: Sequence[float], du
     duration : float
         Foot-ball contact time dt (s).
     """
-    if not (math.isfinite(mass) and mass > 0):
-        raise ParameterError(f"mass must be > 0 kg, got {mass!r}")
-    if not (math.isfinite(duration) and duration > 0):
-        raise ParameterError(f"kick duration must be > 0 s, got {duration!r}")
+    _check_mass_and_duration(mass, duration)
     return (_as_vector("force", force) * duration + mass * _as_vector("v1", v1)) / mass
 
 
