@@ -70,7 +70,12 @@ def read_toml(path: str | Path) -> dict[str, Any]:
 
 
 def section_values(kind: str, value: Any, origin: str) -> dict[str, Any]:
-    """The key/value table of one section, following a name to its model file."""
+    """The key/value table of one section, following a name to its model file.
+
+    The ground name ``"none"`` is no ground (the simulation stops at touchdown).
+    """
+    if kind == "ground" and value == "none":
+        return {"name": "none"}
     if isinstance(value, str):
         table = read_toml(model_path(kind, value))
         if kind not in table:
@@ -147,8 +152,6 @@ def load_scenario(path_or_name: str | Path) -> Scenario:
 
 def load_ground_values(name: str) -> dict[str, Any]:
     """The key/value table of ground ``name``; ``"none"`` is no ground."""
-    if name == "none":
-        return {"name": "none"}
     return section_values("ground", name, name)
 
 

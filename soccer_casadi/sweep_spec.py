@@ -210,8 +210,6 @@ def load_spec(path: str | Path, chunk_size: int | None = None) -> SweepSpec:
     if bad:
         raise ParameterError(f"{origin}: unknown key(s) {', '.join(bad)} in [sweep]; allowed: {', '.join(sorted(_SWEEP_KEYS))}")
     base = dict(document.get("scenario", {}))
-    if isinstance(base.get("ground"), str):
-        base["ground"] = config.load_ground_values(base["ground"])  # knows "none"
     scenario = config.scenario_from_sections(config.scenario_sections(base, origin), origin)
     parameters = document.get("parameters", {})
     if not parameters:
