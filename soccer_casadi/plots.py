@@ -37,7 +37,7 @@ def save_figure(fig, path: str | Path) -> Path:
 
 def trajectory_figure(trajectory: Trajectory, path: str | Path) -> Path:
     """Side view, top view, height and forces against time, coloured by phase."""
-    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8), layout="constrained")
     side, top, height, forces = axes.ravel()
     for code in np.unique(trajectory.phase):
         rows = trajectory.phase == code
