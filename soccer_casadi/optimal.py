@@ -357,7 +357,7 @@ class FlightProblem:
     # -- solving --------------------------------------------------------------
     def _build(self, method: Transcription, verbose: bool, warm: bool) -> CompiledSolver:
         started = time.perf_counter()
-        opti = ca.Opti()
+        opti = method.problem()
         p = opti.parameter(self.model.p.numel())
         data_values = self._data()
         data = {name: opti.parameter(np.size(value)) for name, value in data_values.items()}
@@ -377,12 +377,12 @@ class FlightProblem:
             opti.subject_to(heights >= 0.0)
         kick = {"v0": v0, "theta": theta, "beta": beta, "spin": spin, "velocity": velocity}
         opti.minimize(self._formulate(opti, kick, legs, data, p))
-        opti.solver(*method.solver_setup(verbose, warm))
         variables = [v0, theta, beta, spin, *legs.variables]
-        inputs = [p, start, bounds, *data.values(), *variables, opti.lam_g]
-        outputs = [v0, theta, beta, spin, legs.durations, *legs.nodes, opti.lam_g, opti.f]
-        function = opti.to_function(f"solve_{type(self).__name__}", inputs, outputs)
-        return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - started, len(variables))
+        outputs = [v0, theta, beta, spin, legs.durations, *legs.nodes]
+        inputs = [p, start, bounds, *data.values()]
+        function, n_multipliers = method.compile(opti, inputs, variables, outputs, verbose, warm)
+        nx = sum(v.numel() for v in variables)
+        return CompiledSolver(function, nx, n_multipliers, time.perf_counter() - started, len(variables))
 
     def _compiled(self, method: Transcription, verbose: bool, warm: bool) -> tuple[CompiledSolver, bool]:
         warm = warm and method.warm_matters()

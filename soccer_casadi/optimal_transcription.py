@@ -38,6 +38,7 @@ import numpy as np
 
 from .components import Phase
 from .hybrid import NX, HybridModel
+from .optimal_nlp import ScalarNLP
 from .params import ParameterError
 
 #: IPOPT options that silence its banner and output.
@@ -49,7 +50,7 @@ HESSIANS = ("limited-memory", "exact")
 #: Convergence tolerances of the SQP method: primal (constraint residual, m or
 #: m/s) and dual (stationarity). Tighter than IPOPT's scaled 1e-8 so that both
 #: solvers give one optimum to 1e-6 (tests/test_optimal_methods.py).
-SQP_TOLERANCES = {"tol_pr": 1e-10, "tol_du": 1e-10}
+SQP_TOLERANCES = {"tol_pr": 1e-9, "tol_du": 1e-9}
 #: Iteration limit of the SQP method (it converges in 5-15 iterations on the kick problems).
 SQP_MAX_ITER = 100
 #: Options that silence the SQP method and its QP solver.
@@ -106,8 +107,17 @@ class Transcription:
     #: Expand the NLP into scalar expressions (SX) before solving.
     expand = True
 
-    def legs(self, opti: ca.Opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int):
-        """The legs of this transcription added to ``opti``."""
+    def problem(self):
+        """An empty problem to formulate in (``casadi.Opti``, or :class:`~soccer_casadi.optimal_nlp.ScalarNLP`)."""
+        raise NotImplementedError
+
+    def legs(self, opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int):
+        """The legs of this transcription added to ``opti`` (made by :meth:`problem`)."""
+        raise NotImplementedError
+
+    def compile(self, opti, inputs: list, variables: list, outputs: list, verbose: bool, warm: bool) -> tuple:
+        """``(function, multiplier count)``: ``function(*inputs, *variable guesses, multipliers)`` solves
+        and returns ``(*outputs, multipliers, objective)``."""
         raise NotImplementedError
 
     def solver_setup(self, verbose: bool, warm: bool) -> tuple[str, dict, dict]:
@@ -144,8 +154,15 @@ class SingleShooting(Transcription):
     attributes; the default solver is ``"sqp"``.
     """
 
-    def legs(self, opti: ca.Opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int) -> "SingleShootingLegs":
+    def problem(self) -> ScalarNLP:
+        return ScalarNLP()
+
+    def legs(self, opti: ScalarNLP, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int) -> "SingleShootingLegs":
         return SingleShootingLegs(opti, dynamics, p, x_start, t_start, n_legs, self)
+
+    def compile(self, opti: ScalarNLP, inputs: list, variables: list, outputs: list, verbose: bool, warm: bool) -> tuple:
+        function = opti.compile(inputs, variables, outputs, *self.solver_setup(verbose, warm))
+        return function, function.ng + function.nx
 
 
 @dataclass(frozen=True)
@@ -178,8 +195,16 @@ class MultipleShooting(Transcription):
         if not isinstance(self.expand, bool):
             raise ParameterError(f"MultipleShooting.expand must be True or False, got {self.expand!r}")
 
+    def problem(self) -> ca.Opti:
+        return ca.Opti()
+
     def legs(self, opti: ca.Opti, dynamics: "PhaseDynamics", p, x_start, t_start, n_legs: int) -> "ShootingLegs":
         return ShootingLegs(opti, dynamics, p, x_start, t_start, n_legs, self)
+
+    def compile(self, opti: ca.Opti, inputs: list, variables: list, outputs: list, verbose: bool, warm: bool) -> tuple:
+        opti.solver(*self.solver_setup(verbose, warm))
+        name = "solve_multiple_shooting"
+        return opti.to_function(name, [*inputs, *variables, opti.lam_g], [*outputs, opti.lam_g, opti.f]), opti.ng
 
 
 class PhaseDynamics:
@@ -242,6 +267,8 @@ class PhaseDynamics:
         self.moving: tuple[int, ...] = tuple(i for i in range(NX) if not xdot[i].is_zero())
         #: Indices of the states that stay constant in this phase.
         self.constant: tuple[int, ...] = tuple(i for i in range(NX) if i not in self.moving)
+        #: Whether the motion depends on the constant states (the spin of a torque-free flight, through Magnus).
+        self.constants_matter: bool = bool(ca.depends_on(xdot[list(self.moving)], x[list(self.constant)])) if self.constant else False
         self.signature: str = rhs.serialize()
         nm, nc = len(self.moving), len(self.constant)
         xm, xc, h, t0 = ca.SX.sym("xm", nm), ca.SX.sym("xc", nc), ca.SX.sym("h"), ca.SX.sym("t0")
@@ -264,6 +291,45 @@ class PhaseDynamics:
         #: ``(t0, xm, xc, p, h) -> xm after one RK4 step of length h``.
         self.rk4 = ca.Function("rk4", [t0, xm, xc, p, h], [xm + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
         self._interval_cache: dict[int, ca.Function] = {}
+        self._leg_cache: dict[tuple, object] = {}
+
+    def _leg_nodes(self, N: int, substeps: int, t, xm, xc, p, h) -> ca.SX:
+        """Moving states (n_moving, N) after each of N intervals of ``substeps`` RK4 steps of length h."""
+        columns = []
+        for i in range(N * substeps):
+            xm = self.rk4(t + i * h, xm, xc, p, h)
+            if (i + 1) % substeps == 0:
+                columns.append(xm)
+        return ca.horzcat(*columns)
+
+    def leg(self, N: int, substeps: int) -> ca.Function:
+        """One leg as one SX function: ``(t0, xm, xc, p, h) -> nodes (n_moving, N)`` (h: the RK4 step)."""
+        key = ("leg", N, substeps)
+        if key not in self._leg_cache:
+            inputs, nodes = self._leg_expression(N, substeps)
+            self._leg_cache[key] = ca.Function(f"leg{N}x{substeps}", inputs, [nodes])
+        return self._leg_cache[key]
+
+    def leg_jacobian(self, N: int, substeps: int) -> ca.Function:
+        """One leg and its Jacobian with respect to the launch state and the RK4 step, one SX function:
+        ``(t0, xm, xc, p, h) -> (nodes (n_moving, N), d vec(nodes) / d (t0, xm, xc, h))``.
+        """
+        key = ("jacobian", N, substeps)
+        if key not in self._leg_cache:
+            inputs, nodes = self._leg_expression(N, substeps)
+            t, xm, xc, _, h = inputs
+            jacobian = ca.jacobian(ca.vec(nodes), ca.vertcat(t, xm, xc, h))
+            self._leg_cache[key] = ca.Function(f"leg{N}x{substeps}_jacobian", inputs, [nodes, jacobian])
+        return self._leg_cache[key]
+
+    def _leg_expression(self, N: int, substeps: int) -> tuple[list, ca.SX]:
+        """Symbols ``[t0, xm, xc, p, h]`` and the leg's nodes as one SX expression."""
+        key = ("expression", N, substeps)
+        if key not in self._leg_cache:
+            t, h = ca.SX.sym("t"), ca.SX.sym("h")
+            xm, xc, p = ca.SX.sym("xm", len(self.moving)), ca.SX.sym("xc", len(self.constant)), ca.SX.sym("p", self.n_p)
+            self._leg_cache[key] = ([t, xm, xc, p, h], self._leg_nodes(N, substeps, t, xm, xc, p, h))
+        return self._leg_cache[key]
 
     def interval(self, substeps: int) -> ca.Function:
         """``(t0, xm, xc, p, H) -> xm`` after ``substeps`` RK4 steps over H."""
@@ -286,15 +352,10 @@ class PhaseDynamics:
 
     def rollout(self, x0: np.ndarray, p: np.ndarray, t0: float, duration: float, method: "Transcription") -> np.ndarray:
         """Node states (9, N+1) of one leg from ``x0`` (numeric, for initial guesses and sampling)."""
-        step = self.interval(method.substeps)
         xm, xc = self.split(x0)
-        nodes = np.zeros((NX, method.N + 1))
-        nodes[:, 0] = x0
-        H = duration / method.N
-        for k in range(method.N):
-            xm = np.asarray(step(t0 + k * H, xm, xc, p, H)).reshape(-1)
-            nodes[list(self.moving), k + 1] = xm
-            nodes[list(self.constant), k + 1] = xc
+        nodes = np.repeat(np.asarray(x0, float).reshape(NX, 1), method.N + 1, axis=1)
+        h = duration / (method.N * method.substeps)
+        nodes[list(self.moving), 1:] = np.asarray(self.leg(method.N, method.substeps)(t0, xm, xc, p, h))
         return nodes
 
 
@@ -319,7 +380,7 @@ class ShootingLegs:
         self.dynamics = dynamics
         self.method = method
         constant = list(dynamics.constant)
-        self.constant_values = x_start[constant] if constant else ca.MX(0, 1)
+        self.constant_values = x_start[constant] if constant else type(x_start)(0, 1)
         self.durations = opti.variable(n_legs)
         #: Moving-state nodes (n_moving, N+1) of each leg.
         self.nodes: list = []
@@ -372,19 +433,49 @@ class SingleShootingLegs(ShootingLegs):
     which leaves the SQP method's QPs degenerate.
     """
 
-    def _transcribe(self, opti: ca.Opti, p, start, t_start) -> None:
-        """Single shooting: the nodes are RK4 expressions of the launch state and the durations."""
-        N = self.method.N
-        step = self.dynamics.interval(self.method.substeps)
-        t0, state = t_start, start
-        for k in range(self.durations.numel()):
-            H = self.durations[k] / N
-            columns = [state]
-            for i in range(N):
-                state = step(t0 + i * H, state, self.constant_values, p, H)
-                columns.append(state)
-            self.nodes.append(ca.horzcat(*columns))
-            t0 = t0 + self.durations[k]
+    def _transcribe(self, opti: ScalarNLP, p, start, t_start) -> None:
+        """Single shooting: the nodes are states rolled out by RK4 from the launch state and the durations."""
+        # Constant states the motion does not depend on (the spin held at zero) are passed on without
+        # derivatives, so the sensitivities carry no directions for them.
+        inert = self.constant_values if not self.dynamics.constants_matter else type(start)(0, 1)
+        active = self.constant_values if self.dynamics.constants_matter else type(start)(0, 1)
+        inputs = ca.vertcat(start, active, self.durations, t_start)
+        shape = (len(self.dynamics.moving), self.method.N + 1)
+        self.nodes = opti.dependent(shape, self.durations.numel(), inputs, ca.vertcat(p, inert), self._rollout)
+
+    def _rollout(self, q: ca.MX, dq: ca.MX | None, fixed: ca.MX) -> tuple[ca.MX, ca.MX | None]:
+        """Node states of every leg stacked column by column, and (if ``dq`` is given) their derivatives.
+
+        ``q`` = (launch state, constant states that matter, durations, start time), ``fixed`` =
+        (model parameters, constant states that do not matter).
+        """
+        nm, legs = len(self.dynamics.moving), self.durations.numel()
+        nc = len(self.dynamics.constant) if self.dynamics.constants_matter else 0
+        N, substeps = self.method.N, self.method.substeps
+        p = fixed[0 : self.dynamics.n_p]
+        state, t = q[0:nm], q[-1]
+        xc = q[nm : nm + nc] if nc else fixed[self.dynamics.n_p :]
+        values, derivatives = [], []
+        if dq is None:
+            run = self.dynamics.leg(N, substeps)
+            for k in range(legs):
+                h = q[nm + nc + k] / (N * substeps)
+                nodes = run(t, state, xc, p, h)
+                values += [state, ca.vec(nodes)]
+                state, t = nodes[:, -1], t + q[nm + nc + k]
+            return ca.vertcat(*values), None
+        run = self.dynamics.leg_jacobian(N, substeps)
+        d_state, d_t = dq[0:nm, :], dq[-1, :]
+        d_xc = dq[nm : nm + nc, :] if nc else ca.MX(len(self.dynamics.constant), dq.size2())
+        for k in range(legs):
+            h, d_h = q[nm + nc + k] / (N * substeps), dq[nm + nc + k, :] / (N * substeps)
+            nodes, jacobian = run(t, state, xc, p, h)
+            d_nodes = ca.mtimes(jacobian, ca.vertcat(d_t, d_state, d_xc, d_h))
+            values += [state, ca.vec(nodes)]
+            derivatives += [d_state, d_nodes]
+            state, d_state = nodes[:, -1], d_nodes[-nm:, :]
+            t, d_t = t + q[nm + nc + k], d_t + dq[nm + nc + k, :]
+        return ca.vertcat(*values), ca.vertcat(*derivatives)
 
     def heights(self) -> ca.MX:
         """Height y of the nodes after the launch and before the end of the last leg (m)."""
