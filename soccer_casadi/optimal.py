@@ -452,7 +452,7 @@ class FlightProblem:
         pool = succeeded or list(range(len(results)))
         best = min(pool, key=lambda i: float(results[i][1][-1]))
         _, out, report = results[best]
-        solution = self._solution(out, report, method, self.model.layout.values())
+        solution = self._solution(out, report, method, self.model.layout.values())  # a copy it keeps
         solution.notes.extend(fallback)
         solution.starts, solution.chosen_start = summary, best
         best_value = float(results[best][1][-1])

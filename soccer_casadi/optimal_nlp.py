@@ -182,7 +182,6 @@ class ScalarNLP:
         rows, lbg, ubg = self._rows()
         g, f = _flat(rows), self._objective / scale
         nz = z.numel()
-        limits = ca.Function("limits", [P], list(self._limits(variables)))
         zm, Pm = ca.MX.sym("z", nz), ca.MX.sym("P", P.numel())
         values, rolled, sensitivities = [], [], []
         for d in self._dependent:
@@ -222,9 +221,11 @@ class ScalarNLP:
         solver = ca.nlpsol("solver", plugin, nlp, options)
         out = ca.Function("outputs", [z, Y, P], list(outputs))
         report = ca.Function("report", [zm, Pm], out(zm, Ym, Pm))
-        unscaled = ca.Function("objective", [zm, Pm], [G(zm, Ym, Pm)[0] * Pm[-1]])
+        lbx, ubx = ca.Function("limits", [P], list(self._limits(variables)))(Pm)
+        # The initial guess's objective with the scale 1 (the last parameter), and the simple bounds.
+        prepare = ca.Function("prepare", [zm, Pm], [G(zm, Ym, Pm)[0] * Pm[-1], lbx, ubx])
         sizes = [v.numel() for v in variables]
-        return ScalarSolver(solver, limits, report, unscaled, sizes, np.array(lbg, float), np.array(ubg, float))
+        return ScalarSolver(solver, prepare, report, sizes, np.array(lbg, float), np.array(ubg, float))
 
 
 class ScalarSolver:
@@ -237,14 +238,13 @@ class ScalarSolver:
     def __init__(
         self,
         solver: ca.Function,
-        limits: ca.Function,
+        prepare: ca.Function,
         report: ca.Function,
-        objective: ca.Function,
         sizes: list[int],
         lbg: np.ndarray,
         ubg: np.ndarray,
     ) -> None:
-        self.solver, self.limits, self.report, self.objective = solver, limits, report, objective
+        self.solver, self.prepare, self.report = solver, prepare, report
         self.sizes, self.lbg, self.ubg = sizes, lbg, ubg
         self.nx, self.ng = sum(sizes), len(lbg)
 
@@ -252,11 +252,11 @@ class ScalarSolver:
         n_in = len(arguments) - len(self.sizes) - 1
         P = _stacked([*arguments[:n_in], 1.0])
         x0 = _stacked(arguments[n_in:-1])
-        magnitude = abs(float(self.objective(x0, P)))
+        objective, lbx, ubx = self.prepare(x0, P)
+        magnitude = abs(float(objective))
         scale = magnitude if np.isfinite(magnitude) and magnitude > 1e-12 else 1.0
         P[-1] = scale
         lam = _stacked(arguments[-1:]) / scale
-        lbx, ubx = self.limits(P)
         result = self.solver(
             x0=x0, p=P, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, lam_g0=lam[: self.ng], lam_x0=lam[self.ng :]
         )

@@ -47,10 +47,12 @@ QUIET_IPOPT = {"print_level": 0, "sb": "yes"}
 NLP_SOLVERS = ("sqp", "ipopt")
 #: Hessians of the Lagrangian: exact (by AD) or limited-memory BFGS.
 HESSIANS = ("limited-memory", "exact")
-#: Convergence tolerances of the SQP method: primal (constraint residual, m or
-#: m/s) and dual (stationarity). Tighter than IPOPT's scaled 1e-8 so that both
-#: solvers give one optimum to 1e-6 (tests/test_optimal_methods.py).
-SQP_TOLERANCES = {"tol_pr": 1e-9, "tol_du": 1e-9}
+#: Convergence tolerances of the SQP method: primal (constraint residual, m or m/s)
+#: and dual (stationarity of the objective, scaled to 1 at the initial guess).
+#: 1e-8 is the dual residual the limited-memory Hessian reaches reliably (at 1e-9
+#: it stalled at 1.2e-9 on a warm start, measured); IPOPT's default tol is 1e-8
+#: too. Both solvers give one optimum to 1e-6 (tests/test_optimal_methods.py).
+SQP_TOLERANCES = {"tol_pr": 1e-10, "tol_du": 1e-8}
 #: Iteration limit of the SQP method (it converges in 5-15 iterations on the kick problems).
 SQP_MAX_ITER = 100
 #: Options that silence the SQP method and its QP solver.

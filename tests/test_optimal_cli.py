@@ -66,6 +66,7 @@ def test_free_kick_writes_its_figure(tmp_path, capsys):
         (["freekick", "--routes", "under"], "--routes takes"),
         (["pass", "--to", "20,0,0", "--time", "0.001"], "must exceed the contact time"),
         (["target", "--to", "20,0,0", "--t-end", "5"], "--t-end has no use here"),
+        (["target", "--to", "20,0,0", "--expand"], "--expand applies to --shooting multiple"),
     ],
 )
 def test_bad_requests_exit_2_with_one_line(capsys, argv, message):
@@ -84,3 +85,14 @@ def test_target_and_pass_write_their_figures(tmp_path, capsys, argv):
     figure = tmp_path / "kick.png"
     assert main(["optimize", *argv, "--plot", str(figure), *FAST]) == 0
     assert figure.stat().st_size > 10_000
+
+
+def test_every_shooting_and_solver_reach_the_same_kick(capsys):
+    kicks = []
+    for extra in ([], ["--solver", "ipopt"], ["--shooting", "multiple"], ["--shooting", "multiple", "--solver", "sqp"]):
+        status = main(["optimize", "target", "--to", "20,0,-5", "--over", "9.15,6", "--starts", "55", "--json", *extra, *FAST])
+        result = json.loads(capsys.readouterr().out)
+        assert status == 0 and result["solver"]["success"], (extra, result["solver"])
+        kicks.append([result["kick"]["v0"], result["kick"]["theta"], result["kick"]["beta"]])
+    for kick in kicks[1:]:
+        assert kick == pytest.approx(kicks[0], abs=1e-6)  # m/s, degrees

@@ -1,4 +1,4 @@
-"""``soccer optimize``: optimal kicks (target, free kick, the paper's kick-force pass) by CasADi Opti + IPOPT."""
+"""``soccer optimize``: optimal kicks (target, free kick, the paper's kick-force pass) by CasADi's SQP method or IPOPT."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from ..cli_options import add_physics_options, parse_numbers, scenario_from_args
 from ..optimal import KickBounds, TargetProblem
 from ..optimal_freekick import FREEKICK_BOUNDS, KEEPER_HEIGHT, ROUTES, WALL_DISTANCE, WALL_HEIGHT, WALL_WIDTH, solve_free_kick
 from ..optimal_pass import DEFAULT_MAX_FORCE, KickForceProblem, with_contact_time
-from ..optimal_transcription import MultipleShooting
+from ..optimal_transcription import NLP_SOLVERS, MultipleShooting, SingleShooting, Transcription
 
 NAME = "optimize"
 HELP = "optimal kicks: reach a target, beat a wall and keeper, or find the kick force of a pass"
@@ -26,8 +26,20 @@ def _common(parser: argparse.ArgumentParser, starts: str | None) -> None:
     solve = parser.add_argument_group("optimisation")
     solve.add_argument("--intervals", type=int, default=5, help="RK4 shooting intervals per flight leg (default 5)")
     solve.add_argument("--substeps", type=int, default=2, help="RK4 steps per shooting interval (default 2)")
+    if starts is not None:
+        solve.add_argument(
+            "--shooting",
+            choices=("single", "multiple"),
+            default="single",
+            help="transcription: single shooting (default, SQP) or multiple shooting (IPOPT)",
+        )
+        solve.add_argument(
+            "--solver", choices=NLP_SOLVERS, help="NLP solver (default: sqp for single shooting, ipopt for multiple)"
+        )
     solve.add_argument(
-        "--expand", action="store_true", help="expand the NLP to scalar expressions: slower to build, faster per solve"
+        "--expand",
+        action="store_true",
+        help="multiple shooting: expand the NLP to scalar expressions, slower to build, faster per solve",
     )
     if starts is not None:
         solve.add_argument("--starts", default=starts, help=f"starting elevations of the multi-start (degrees, default {starts})")
@@ -104,8 +116,15 @@ def _bounds(args: argparse.Namespace) -> KickBounds:
     )
 
 
-def _method(args: argparse.Namespace) -> MultipleShooting:
-    return MultipleShooting(N=args.intervals, substeps=args.substeps, expand=args.expand)
+def _method(args: argparse.Namespace) -> Transcription:
+    """The transcription the options ask for (the pass problem is multiple shooting only)."""
+    shooting = getattr(args, "shooting", "multiple")
+    if shooting == "single":
+        if args.expand:
+            raise UsageError("--expand applies to --shooting multiple; single shooting is always expanded")
+        return SingleShooting(N=args.intervals, substeps=args.substeps, **({"solver": args.solver} if args.solver else {}))
+    solver = getattr(args, "solver", None)
+    return MultipleShooting(N=args.intervals, substeps=args.substeps, expand=args.expand, **({"solver": solver} if solver else {}))
 
 
 def _starts(args: argparse.Namespace) -> list[float]:
