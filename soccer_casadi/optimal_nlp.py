@@ -55,19 +55,13 @@ class _Bounded:
     high: object
 
 
-def _broadcast(bound, n: int) -> ca.SX:
-    """A scalar or (n,) bound as an (n,) SX column."""
-    bound = ca.SX(bound)
-    return bound * ca.SX.ones(n) if bound.numel() == 1 else ca.vec(bound)
-
-
-def _reduce(combine, values: list, empty: float, n: int) -> ca.SX:
-    """Elementwise ``combine`` of several (n,) bounds, or ``empty`` everywhere if there are none."""
-    if not values:
-        return ca.SX.ones(n) * empty
-    result = values[0]
-    for value in values[1:]:
-        result = combine(result, value)
+def _tightest(combine, bounds: list, empty: float, n: int) -> ca.SX:
+    """Elementwise ``combine`` (fmax or fmin) of scalar or (n,) bounds as an (n,) column; ``empty`` if none."""
+    result = ca.SX(n, 1) + empty if not bounds else None
+    for bound in bounds:
+        bound = ca.SX(bound)
+        column = ca.SX.ones(n) * bound if bound.numel() == 1 else ca.vec(bound)
+        result = column if result is None else combine(result, column)
     return result
 
 
@@ -162,8 +156,8 @@ class ScalarNLP:
         low, high = [], []
         for v in variables:
             ranges = [b for b in self._bounds if b.expression is v]
-            low.append(_reduce(ca.fmax, [_broadcast(b.low, v.numel()) for b in ranges], -ca.inf, v.numel()))
-            high.append(_reduce(ca.fmin, [_broadcast(b.high, v.numel()) for b in ranges], ca.inf, v.numel()))
+            low.append(_tightest(ca.fmax, [b.low for b in ranges], -ca.inf, v.numel()))
+            high.append(_tightest(ca.fmin, [b.high for b in ranges], ca.inf, v.numel()))
         return ca.vertcat(*low), ca.vertcat(*high)
 
     def compile(
@@ -185,7 +179,7 @@ class ScalarNLP:
         zm, Pm = ca.MX.sym("z", nz), ca.MX.sym("P", P.numel())
         values, rolled, sensitivities = [], [], []
         for d in self._dependent:
-            directions = [i for i in range(nz) if ca.depends_on(d.inputs, z[i])]
+            directions = [i for i, used in enumerate(ca.which_depends(d.inputs, z, 1, False)) if used]
             chosen = ca.DM.zeros(len(directions), nz)
             for row, i in enumerate(directions):
                 chosen[row, i] = 1.0

@@ -13,10 +13,12 @@ component adds a torque they become shooting states automatically.
 Two transcriptions of the same RK4 steps, hence the same discrete optimum:
 
 * :class:`SingleShooting` (the default): the kick and the leg durations are the
-  only decision variables, the node states are expressions of them. A handful
-  of variables, solved by CasADi's ``sqpmethod`` with the dense QP solver
-  ``qrqp`` and a limited-memory Hessian, has far less overhead per solve than
-  IPOPT (bench/results/optimal.md).
+  only decision variables, the node states are rolled out from them. The NLP
+  is built by :class:`~soccer_casadi.optimal_nlp.ScalarNLP`, with derivatives by
+  the chain rule through one SX function per leg (cheap to build). A handful
+  of variables, solved by CasADi's ``sqpmethod`` with the QP solver ``qrqp``
+  and a limited-memory Hessian, has far less overhead per solve than IPOPT
+  (bench/results/optimal.md).
 * :class:`MultipleShooting`: the node states are decision variables too,
   tied by continuity constraints; solved by IPOPT by default.
 
