@@ -7,18 +7,21 @@ which the problem's constraints and objective see as plain symbols ``Y`` and
 which a rollout computes from the decision variables ``z``.
 
 Why: expanding a 20-step RK4 rollout into one SX graph and letting CasADi
-differentiate it costs ~30 ms of symbolic work per problem structure
+differentiate it costs ~25 ms of symbolic work per problem structure
 (bench/results/optimal.md). Here the derivatives come from the chain rule
-instead: the rollout carries forward sensitivities ``dY/dz`` through one small
-SX tangent function of an RK4 step (built once per model), and the problem's
-own expressions ``G(z, Y, P)`` are differentiated symbolically, which is cheap
-because they are small. The solver gets the Jacobian of the constraints and
-the gradient of the objective as ``jac_fg`` (CasADi's ``sqpmethod`` option),
-exact to rounding, so it takes the same iterates as with CasADi's own AD.
+instead: the rollout (given by the transcription) returns the node states and
+their derivatives ``dY/dz``, computed from one SX function per leg that also
+returns the leg's Jacobian with respect to its own inputs (built once per
+model and reused by every leg); the problem's own expressions ``G(z, Y, P)``
+are differentiated symbolically, which is cheap because they are small. The
+SQP method gets the objective's gradient and the constraints' Jacobian as
+``jac_fg``, IPOPT as ``grad_f`` and ``jac_g``, both dense (casadi 3.8.2's
+solvers misplace the nonzeros of a sparse user-given gradient). An exact
+Hessian, if asked for, comes from CasADi's AD of the MX oracle (slow).
 
-Simple bounds (a decision variable compared with an expression of the
-parameters only) become the solver's ``lbx``/``ubx``, as with Opti's
-``detect_simple_bounds``; every other comparison becomes a row of ``g``.
+Simple bounds (a :meth:`ScalarNLP.bounded` range on a whole decision variable,
+its bounds free of variables) become the solver's ``lbx``/``ubx``, as with
+Opti's ``detect_simple_bounds``; every other comparison becomes a row of ``g``.
 
 The objective is divided by its magnitude at the initial guess (a parameter
 of the NLP, set at each solve): the SQP method starts its limited-memory
@@ -263,9 +266,11 @@ class ScalarSolver:
         return self.solver.stats()
 
     def n_out(self) -> int:
+        """Number of outputs: the reported ones, the multipliers, the objective."""
         return self.report.n_out() + 2
 
     def size_out(self, k: int) -> tuple[int, int]:
+        """Shape of output ``k``."""
         if k < self.report.n_out():
             return self.report.size_out(k)
         return (self.ng + self.nx, 1) if k == self.report.n_out() else (1, 1)
