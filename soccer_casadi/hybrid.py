@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
 import casadi as ca
 import numpy as np
@@ -180,8 +180,8 @@ class HybridModel:
         self.x = ca.SX.sym("x", NX)
         self.p = ca.SX.sym("p", len(specs))
         self.force_names: tuple[str, ...] = tuple(c.name for c in self.components)
-        built = list(Phase) if self.has_ground else [Phase.KICK, Phase.FLIGHT]
-        self.phases: dict[Phase, PhaseModel] = {phase: self._build_phase(phase) for phase in built}
+        present = list(Phase) if self.has_ground else [Phase.KICK, Phase.FLIGHT]
+        self.phases: Mapping[Phase, PhaseModel] = _LazyPhases(present, self._build_phase)
 
     # -- symbols -----------------------------------------------------------
     def param(self, name: str) -> ca.SX:
@@ -360,6 +360,35 @@ class HybridModel:
         vx = (x[3] - f * r * x[8]) / (1 + f)
         vz = (x[5] + f * r * x[6]) / (1 + f)
         return ca.vertcat(x[0], 0, x[2], vx, 0, vz, vz / r, x[7], -vx / r)
+
+
+class _LazyPhases(Mapping):
+    """The phases of a model, each assembled the first time it is asked for.
+
+    A flight-only user (an optimal-kick problem) then never pays for the kick,
+    contact and roll phases.
+    """
+
+    def __init__(self, phases: Sequence[Phase], build: Callable[[Phase], PhaseModel]) -> None:
+        self._order = tuple(phases)
+        self._build = build
+        self._built: dict[Phase, PhaseModel] = {}
+
+    def __getitem__(self, phase: Phase) -> PhaseModel:
+        if phase not in self._order:
+            raise KeyError(phase)
+        if phase not in self._built:
+            self._built[phase] = self._build(phase)
+        return self._built[phase]
+
+    def __contains__(self, phase: object) -> bool:
+        return phase in self._order
+
+    def __iter__(self) -> Iterator[Phase]:
+        return iter(self._order)
+
+    def __len__(self) -> int:
+        return len(self._order)
 
 
 def default_components(scenario: Scenario) -> list[Component]:
