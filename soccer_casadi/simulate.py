@@ -15,13 +15,15 @@ most the phase's ``max_step`` and checks every guard on every step:
   interior maximum above zero in the same way.
 
 Brackets are closed by safeguarded Newton iteration on the integrated guard,
-to 1e-12 s. Internal step ends fall on the output grid, but the events are
-located independently of it, so the event list does not depend on ``dt``.
+to 1e-12 s. Output samples are integrated from the start of the internal step
+that contains them and never feed back into the integration, so the events
+(and the whole trajectory) are the same for any output sampling ``dt``.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from typing import Callable
 
@@ -66,7 +68,13 @@ class PhaseStepper:
         """State after ``h`` seconds from (t0, x), with guard values and rates there."""
         if h == 0.0:
             return (x, *self.guard_state(t0, x, p))
-        xf, values, rates = self.advance_function(x, p, t0, h)
+        try:
+            xf, values, rates = self.advance_function(x, p, t0, h)
+        except RuntimeError as failure:
+            phase = self.phase_model.phase.name.lower()
+            found = re.search(r"(CVode|IDA\w*) returned \"(\w+)\"", str(failure))
+            reason = f"{found.group(1)} returned {found.group(2)}" if found else "the integrator stopped"
+            raise SimulationError(f"the {phase} integrator failed at t = {t0:.6g} s: {reason}") from None
         return (
             np.asarray(xf, dtype=float).reshape(-1),
             np.asarray(values, dtype=float).reshape(-1),
@@ -103,7 +111,7 @@ def phase_stepper(
     alg = ca.substitute(dae["alg"], dae["t"], time)
     p_aug = ca.vertcat(dae["p"], t0, h)
     scaled = {"t": tau, "x": dae["x"], "p": p_aug, "ode": ode}
-    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200_000}
+    opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 200_000, "disable_internal_warnings": True}
     if dae["z"].numel():
         scaled.update({"z": dae["z"], "alg": alg})
         plugin = "idas"
