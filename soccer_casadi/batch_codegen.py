@@ -41,8 +41,6 @@ from .hybrid import NX, HybridModel, PhaseModel
 
 #: Event kinds counted by the kernel, in the order of its count columns.
 EVENT_KINDS = ("kick_end", "apex", "touchdown", "liftoff", "rolling", "rest")
-#: Code of the "rolling" kind: a switch into ROLL from another phase is reported so.
-ROLLING_KIND = EVENT_KINDS.index("rolling")
 #: Phases whose events are located on the dense output of the step. FLIGHT has
 #: smooth forces and long steps (0.4 s): the quintic Hermite interpolant of a
 #: step is accurate to ~h^6 |x^(6)| / 46080, below 1e-9 m there. CONTACT's

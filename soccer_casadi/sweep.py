@@ -31,13 +31,6 @@ from .batch import BatchResult, simulate_batch
 from .params import Kick
 from .sweep_spec import KICK_PARAMETERS, SweepSpec
 
-#: Result columns of every kick (besides the swept parameters and ``kick``).
-RESULT_COLUMNS = (
-    "landing_t", "landing_x", "landing_y", "landing_z", "apex_t", "apex_x", "apex_y", "apex_z",
-    "touchdowns", "status",
-)
-REST_COLUMNS = ("rest_t", "rest_x", "rest_y", "rest_z")
-
 
 def simulate_chunk(spec: SweepSpec, chunk: int, threads: int | None = None) -> pa.Table:
     """Simulate the kicks of one chunk; a table of swept values and results."""

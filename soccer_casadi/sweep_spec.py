@@ -52,8 +52,6 @@ from .sweep_freekick import FreeKickGeometry
 
 #: Kick quantities a sweep can vary, besides the model's parameters.
 KICK_PARAMETERS = ("v0", "theta_deg", "beta_deg", "x", "y", "z", "spin_x", "spin_y", "spin_z")
-#: Nominal values of the kick quantities that are not swept.
-KICK_DEFAULTS = {"v0": 20.0, "theta_deg": 30.0, "beta_deg": 0.0}
 FORMATS = ("parquet", "csv")
 _SWEEP_KEYS = {"samples", "seed", "chunk_size", "format", "t_end", "description"}
 
