@@ -254,19 +254,9 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     return fmi2OK;
 }
 
-static int valid_snapshot(SoccerInstance *inst, const SoccerSnapshot *snapshot) {
-    if (!snapshot || snapshot->magic != SC_SNAPSHOT_MAGIC || snapshot->size != sizeof(SoccerSnapshot)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "not an FMU state of this FMU");
-        return 0;
-    }
-    return 1;
-}
-
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     CHECK("fmi2SetFMUstate", M_ANY & ~M_ERROR);
-    if (!valid_snapshot(inst, (const SoccerSnapshot *)FMUstate)) return fmi2Error;
-    memcpy(&inst->s, FMUstate, sizeof(SoccerSnapshot));
-    return fmi2OK;
+    return sc_restore_snapshot(inst, FMUstate) == SC_OK ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
@@ -288,22 +278,14 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     CHECK("fmi2SerializeFMUstate", M_ANY & ~M_ERROR);
-    if (!valid_snapshot(inst, (const SoccerSnapshot *)FMUstate)) return fmi2Error;
-    if (!serializedState || size < sizeof(SoccerSnapshot)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "fmi2SerializeFMUstate: the buffer must hold %zu bytes",
-               sizeof(SoccerSnapshot));
-        return fmi2Error;
-    }
-    memcpy(serializedState, FMUstate, sizeof(SoccerSnapshot));
-    return fmi2OK;
+    ScStatus status = sc_serialize_snapshot(inst, FMUstate, serializedState, size, "fmi2SerializeFMUstate");
+    return status == SC_OK ? fmi2OK : fmi2Error;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     CHECK("fmi2DeSerializeFMUstate", M_ANY & ~M_ERROR);
-    if (!FMUstate || !serializedState || size != sizeof(SoccerSnapshot) ||
-        !valid_snapshot(inst, (const SoccerSnapshot *)serializedState)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "fmi2DeSerializeFMUstate: not a serialised state of this FMU");
+    if (!FMUstate || sc_check_serialized(inst, serializedState, size, "fmi2DeSerializeFMUstate") != SC_OK) {
         return fmi2Error;
     }
     if (!*FMUstate) *FMUstate = fi->callbacks.allocateMemory(1, sizeof(SoccerSnapshot));

@@ -460,14 +460,6 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
 
 /* -- FMU state ----------------------------------------------------------- */
 
-static int valid_snapshot(SoccerInstance *inst, const SoccerSnapshot *snapshot) {
-    if (!snapshot || snapshot->magic != SC_SNAPSHOT_MAGIC || snapshot->size != sizeof(SoccerSnapshot)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "not an FMU state of this FMU");
-        return 0;
-    }
-    return 1;
-}
-
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK("fmi3GetFMUState", M_ANY & ~M_ERROR);
     if (!FMUState) return fmi3Error;
@@ -482,9 +474,7 @@ fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     CHECK("fmi3SetFMUState", M_ANY & ~M_ERROR);
-    if (!valid_snapshot(inst, (const SoccerSnapshot *)FMUState)) return fmi3Error;
-    memcpy(&inst->s, FMUState, sizeof(SoccerSnapshot));
-    return fmi3OK;
+    return sc_restore_snapshot(inst, FMUState) == SC_OK ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
@@ -507,22 +497,14 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
     CHECK("fmi3SerializeFMUState", M_ANY & ~M_ERROR);
-    if (!valid_snapshot(inst, (const SoccerSnapshot *)FMUState)) return fmi3Error;
-    if (!serializedState || size < sizeof(SoccerSnapshot)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "fmi3SerializeFMUState: the buffer must hold %zu bytes",
-               sizeof(SoccerSnapshot));
-        return fmi3Error;
-    }
-    memcpy(serializedState, FMUState, sizeof(SoccerSnapshot));
-    return fmi3OK;
+    ScStatus status = sc_serialize_snapshot(inst, FMUState, serializedState, size, "fmi3SerializeFMUState");
+    return status == SC_OK ? fmi3OK : fmi3Error;
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
     CHECK("fmi3DeserializeFMUState", M_ANY & ~M_ERROR);
-    if (!FMUState || !serializedState || size != sizeof(SoccerSnapshot) ||
-        !valid_snapshot(inst, (const SoccerSnapshot *)serializedState)) {
-        sc_log(inst, SC_ERROR, "logStatusError", "fmi3DeserializeFMUState: not a serialised state of this FMU");
+    if (!FMUState || sc_check_serialized(inst, serializedState, size, "fmi3DeserializeFMUState") != SC_OK) {
         return fmi3Error;
     }
     if (!*FMUState) *FMUState = malloc(sizeof(SoccerSnapshot));

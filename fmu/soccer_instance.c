@@ -389,3 +389,38 @@ ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_o
     s->last_successful_time = s->t;
     return SC_OK;
 }
+
+/* -- FMU state snapshots ---------------------------------------------------- */
+
+static int valid_snapshot(SoccerInstance *inst, const SoccerSnapshot *snapshot) {
+    if (!snapshot || snapshot->magic != SC_SNAPSHOT_MAGIC || snapshot->size != sizeof(SoccerSnapshot)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "not an FMU state of this FMU");
+        return 0;
+    }
+    return 1;
+}
+
+ScStatus sc_restore_snapshot(SoccerInstance *inst, const void *snapshot) {
+    if (!valid_snapshot(inst, (const SoccerSnapshot *)snapshot)) return SC_ERROR;
+    memcpy(&inst->s, snapshot, sizeof(SoccerSnapshot));
+    return SC_OK;
+}
+
+ScStatus sc_serialize_snapshot(SoccerInstance *inst, const void *snapshot, void *buffer, size_t size,
+                               const char *fn) {
+    if (!valid_snapshot(inst, (const SoccerSnapshot *)snapshot)) return SC_ERROR;
+    if (!buffer || size < sizeof(SoccerSnapshot)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "%s: the buffer must hold %zu bytes", fn, sizeof(SoccerSnapshot));
+        return SC_ERROR;
+    }
+    memcpy(buffer, snapshot, sizeof(SoccerSnapshot));
+    return SC_OK;
+}
+
+ScStatus sc_check_serialized(SoccerInstance *inst, const void *buffer, size_t size, const char *fn) {
+    if (!buffer || size != sizeof(SoccerSnapshot) || !valid_snapshot(inst, (const SoccerSnapshot *)buffer)) {
+        sc_log(inst, SC_ERROR, "logStatusError", "%s: not a serialised state of this FMU", fn);
+        return SC_ERROR;
+    }
+    return SC_OK;
+}

@@ -98,4 +98,11 @@ ScStatus sc_fire(SoccerInstance *inst, int j);
 /* Co-simulation: advance from s.t by h, locating and firing every event. */
 ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_occurred);
 
+/* FMU state snapshots, shared by the FMI 2 and FMI 3 wrappers; `fn` names the FMI
+ * call in log messages. A snapshot is valid if it carries this FMU's magic and size. */
+ScStatus sc_restore_snapshot(SoccerInstance *inst, const void *snapshot);
+ScStatus sc_serialize_snapshot(SoccerInstance *inst, const void *snapshot, void *buffer, size_t size,
+                               const char *fn);
+ScStatus sc_check_serialized(SoccerInstance *inst, const void *buffer, size_t size, const char *fn);
+
 #endif
