@@ -73,24 +73,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
     CHECK("fmi2SetDebugLogging", M_ANY);
-    if (nCategories == 0) {
-        inst->log_events = loggingOn;
-        return fmi2OK;
-    }
-    if (!categories) return fmi2Error;
-    for (size_t i = 0; i < nCategories; i++) {
-        if (categories[i] && strcmp(categories[i], "logEvents") == 0) {
-            inst->log_events = loggingOn;
-        } else if (categories[i] && (strcmp(categories[i], "logStatusError") == 0 ||
-                                     strcmp(categories[i], "logStatusWarning") == 0)) {
-            inst->log_errors = loggingOn;
-        } else {
-            sc_log(inst, SC_ERROR, "logStatusError", "unknown log category %s (known: logEvents, logStatusWarning, logStatusError)",
-                   categories[i] ? categories[i] : "(null)");
-            return fmi2Error;
-        }
-    }
-    return fmi2OK;
+    return sc_set_debug_logging(inst, loggingOn, nCategories, categories) == SC_OK ? fmi2OK : fmi2Error;
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,

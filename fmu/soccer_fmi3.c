@@ -88,25 +88,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
     CHECK("fmi3SetDebugLogging", M_ANY);
-    if (nCategories == 0) {
-        inst->log_events = loggingOn;
-        return fmi3OK;
-    }
-    if (!categories) return fmi3Error;
-    for (size_t i = 0; i < nCategories; i++) {
-        if (categories[i] && strcmp(categories[i], "logEvents") == 0) {
-            inst->log_events = loggingOn;
-        } else if (categories[i] && (strcmp(categories[i], "logStatusError") == 0 ||
-                                     strcmp(categories[i], "logStatusWarning") == 0)) {
-            inst->log_errors = loggingOn;
-        } else {
-            sc_log(inst, SC_ERROR, "logStatusError",
-                   "unknown log category %s (known: logEvents, logStatusWarning, logStatusError)",
-                   categories[i] ? categories[i] : "(null)");
-            return fmi3Error;
-        }
-    }
-    return fmi3OK;
+    return sc_set_debug_logging(inst, loggingOn, nCategories, categories) == SC_OK ? fmi3OK : fmi3Error;
 }
 
 static fmi3Instance instantiate(fmi3String instanceName, fmi3String instantiationToken, fmi3Boolean loggingOn,

@@ -390,6 +390,30 @@ ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_o
     return SC_OK;
 }
 
+/* -- logging switches ------------------------------------------------------ */
+
+ScStatus sc_set_debug_logging(SoccerInstance *inst, int on, size_t n_categories, const char *const categories[]) {
+    if (n_categories == 0) {
+        inst->log_events = on;
+        return SC_OK;
+    }
+    if (!categories) return SC_ERROR;
+    for (size_t i = 0; i < n_categories; i++) {
+        if (categories[i] && strcmp(categories[i], "logEvents") == 0) {
+            inst->log_events = on;
+        } else if (categories[i] && (strcmp(categories[i], "logStatusError") == 0 ||
+                                     strcmp(categories[i], "logStatusWarning") == 0)) {
+            inst->log_errors = on;
+        } else {
+            sc_log(inst, SC_ERROR, "logStatusError",
+                   "unknown log category %s (known: logEvents, logStatusWarning, logStatusError)",
+                   categories[i] ? categories[i] : "(null)");
+            return SC_ERROR;
+        }
+    }
+    return SC_OK;
+}
+
 /* -- FMU state snapshots ---------------------------------------------------- */
 
 static int valid_snapshot(SoccerInstance *inst, const SoccerSnapshot *snapshot) {

@@ -98,6 +98,10 @@ ScStatus sc_fire(SoccerInstance *inst, int j);
 /* Co-simulation: advance from s.t by h, locating and firing every event. */
 ScStatus sc_do_step(SoccerInstance *inst, double h, int *terminate, int *event_occurred);
 
+/* Logging switches for fmiXSetDebugLogging: no categories sets event logging; known
+ * categories are logEvents, logStatusWarning and logStatusError. */
+ScStatus sc_set_debug_logging(SoccerInstance *inst, int on, size_t n_categories, const char *const categories[]);
+
 /* FMU state snapshots, shared by the FMI 2 and FMI 3 wrappers; `fn` names the FMI
  * call in log messages. A snapshot is valid if it carries this FMU's magic and size. */
 ScStatus sc_restore_snapshot(SoccerInstance *inst, const void *snapshot);
