@@ -129,6 +129,9 @@ SCRIPT = textwrap.dedent(
         data[0] ^= 0xFF
         (fmu.deSerializeFMUstate if version == 2 else fmu.deserializeFMUState)(bytes(data))
 
+    def case_unknown_log_category(fmu):
+        fmu.setDebugLogging(True, ["logEverything"])
+
     def case_me_nan_state(fmu):
         fmu = initialised(fmu)
         if version == 2:
@@ -201,6 +204,7 @@ EXPECTED_MESSAGE = {
     "tolerance_out_of_range": "tolerance -1e-06 is outside",
     "set_time_as_a_value": "time cannot be set as a value",
     "wrong_token": "wrong",
+    "unknown_log_category": "unknown log category logeverything",
 }
 
 
