@@ -145,6 +145,15 @@ LANDING_HORIZON = 6.0
 #: IPOPT options of the fit. Starting the barrier at mu = 1e-3 (the guess is close: a
 #: quadratic fit to the data) took 19 instead of 29 iterations on a 1.2 s flight (measured).
 FIT_IPOPT = {"max_iter": 500, "mu_init": 1e-3}
+#: Hessians of the fit NLP, tried in this order: the Gauss-Newton one (:func:`_gauss_newton_hessian`,
+#: cheap) and, where it has not converged within :data:`GAUSS_NEWTON_ITERATIONS`, the exact one
+#: (by AD) from the same guess (from where Gauss-Newton stopped it found another, implausible,
+#: spin on one of those flights; measured).
+HESSIANS = ("gauss-newton", "exact")
+#: Iterations the Gauss-Newton solve gets. It took 7-35 on 31 of kloppy's 34 Hawk-Eye flights and
+#: the 12 of bench/bench_tracking.py, and crawled to IPOPT's 500 on 3 short flights whose spin the
+#: data barely determine (the exact Hessian: 12-22 there; measured).
+GAUSS_NEWTON_ITERATIONS = 60
 #: Full parameter vector of the NLP (user units in the results).
 FULL_NAMES = ("x0", "y0", "z0", "v0", "theta", "beta", "wx", "wy", "wz")
 
@@ -433,12 +442,15 @@ class _Grid:
         self.index = np.array(index)
 
 
-def _solver_key(fm: FitModel, dimension: int, size: int, verbose: bool) -> tuple:
-    return ("fit-robust", fm.dynamics.signature, fm.scales, dimension, size, verbose)
+def _solver_key(fm: FitModel, dimension: int, size: int, verbose: bool, hessian: str) -> tuple:
+    return ("fit-robust", fm.dynamics.signature, fm.scales, dimension, size, verbose, hessian)
 
 
-def _build(fm: FitModel, dimension: int, size: int, verbose: bool) -> CompiledSolver:
-    """The fit NLP for ``size`` grid nodes; samples, times, bounds and loss scale are parameters."""
+def _build(fm: FitModel, dimension: int, size: int, verbose: bool, hessian: str) -> CompiledSolver:
+    """The fit NLP for ``size`` grid nodes; samples, times, bounds and loss scale are parameters.
+
+    ``hessian``: one of :data:`HESSIANS`.
+    """
     began = time.perf_counter()
     opti = ca.Opti()
     dyn = fm.dynamics
@@ -457,12 +469,15 @@ def _build(fm: FitModel, dimension: int, size: int, verbose: bool) -> CompiledSo
     starts = ca.horzcat(tk, grid[:, :-1])
     steps = grid - starts
     step = dyn.interval(1).map(size)
-    opti.subject_to(X[:, 0] == x0[moving])
+    # (first row, g) of the constraints g = 0 or g <= 0 whose curvature the Hessian keeps (_gauss_newton_hessian).
+    curved = [(opti.ng, X[:, 0] - x0[moving])]
+    opti.subject_to(curved[-1][1] == 0)
     opti.subject_to(X[:, 1:] == step(starts, X[:, :-1], ca.repmat(xc, 1, size), ca.repmat(p, 1, size), steps))
     opti.subject_to(opti.bounded(lower, q, upper))
     opti.subject_to(opti.bounded(kick_window[0], tk, kick_window[1]))
     radius = nominal[fm.model.layout.index("diameter")] / 2
-    opti.subject_to(radius**2 * ca.sumsqr(q[6:9]) <= (spin_parameter * q[3]) ** 2)
+    curved.append((opti.ng, radius**2 * ca.sumsqr(q[6:9]) - (spin_parameter * q[3]) ** 2))
+    opti.subject_to(curved[-1][1] <= 0)
     r = weights * (X[0:3, 1:] - observed) / loss_scale
     opti.minimize(ca.sum1(ca.sum2(2 * (ca.sqrt(1 + r**2) - 1))))
     inputs = [observed, weights, grid, nominal, lower, upper, kick_window, loss_scale, spin_parameter]
@@ -471,13 +486,45 @@ def _build(fm: FitModel, dimension: int, size: int, verbose: bool) -> CompiledSo
         tl = opti.variable()
         landing_window = opti.parameter(2)
         last = dyn.interval(1)(grid[-1], X[:, -1], xc, p, tl - grid[-1])
-        opti.subject_to(last[moving.index(1)] == 0)
+        curved.append((opti.ng, last[moving.index(1)]))
+        opti.subject_to(curved[-1][1] == 0)
         opti.subject_to(opti.bounded(landing_window[0], tl, landing_window[1]))
         inputs.append(landing_window)
         variables.append(tl)
-    opti.solver("ipopt", {"expand": True, "print_time": verbose}, {**FIT_IPOPT, **({} if verbose else QUIET_IPOPT)})
+    options, ipopt = {"expand": True, "print_time": verbose}, {**FIT_IPOPT, **({} if verbose else QUIET_IPOPT)}
+    if hessian == "gauss-newton":
+        options["hess_lag"] = _gauss_newton_hessian(opti, curved)
+        ipopt["max_iter"] = GAUSS_NEWTON_ITERATIONS
+    opti.solver("ipopt", options, ipopt)
     function = opti.to_function("fit", [*inputs, *variables], [*variables, opti.f])
     return CompiledSolver(function, opti.nx, opti.ng, time.perf_counter() - began, n_variables=len(variables))
+
+
+def _gauss_newton_hessian(opti: ca.Opti, curved: list) -> ca.Function:
+    """IPOPT's Hessian of the Lagrangian without the shooting constraints' curvature: a generalised Gauss-Newton method.
+
+    The loss depends on the node positions alone, so its Hessian is diagonal and
+    costs nothing; the curvature of the shooting constraints (the RK4 steps'
+    second derivatives, weighted by their multipliers) is left out. The few
+    ``curved`` constraints, ``(first row, g)`` — the launch map, the spin
+    parameter bound, the 2D touchdown — keep theirs: an active spin-parameter
+    bound has a large multiplier, and without its curvature 3 of kloppy's 20
+    Hawk-Eye flights ran to IPOPT's iteration limit (measured). The
+    multipliers are of the size of the residuals, so near a fit with small
+    residuals the method converges almost as fast as Newton's (Bock 1983,
+    "Recent advances in parameter identification techniques for ODE", in
+    Numerical Treatment of Inverse Problems, Birkhaeuser, 95-121). The optimum
+    is the same. Measured on the 12 flights of bench/bench_tracking.py: the
+    same estimates to 6 digits, 7-22 instead of 7-28 iterations, the warm
+    median 64 instead of 123 ms of CPU, building the solvers 3.7 instead of 7.3 s.
+    """
+    sigma, multipliers = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", opti.ng)
+    lagrangian = sigma * opti.f
+    for row, g in curved:
+        lagrangian += ca.dot(multipliers[row : row + g.numel()], g)
+    hessian = ca.triu(ca.hessian(lagrangian, opti.x)[0])
+    arguments = {"x": opti.x, "p": opti.p, "lam_f": sigma, "lam_g": multipliers, "hess_gamma_x_x": hessian}
+    return ca.Function("nlp_hess_l", arguments, ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]).expand()
 
 
 def _prediction(fm: FitModel, size: int) -> ca.Function:
@@ -706,7 +753,6 @@ class TrajectoryFit:
     def solve(self, verbose: bool = False) -> FitResult:
         """Fit, flag outliers, compute standard errors, verify and judge the fit."""
         fm, size = self.fm, self.grid.size
-        solver, fresh = compiled(_solver_key(fm, self.dimension, size, verbose), lambda: _build(fm, self.dimension, size, verbose))
         predict = _prediction(fm, size)
         q0, tk0, tl0 = self._guess()
         grid = self.grid.times.reshape(1, -1)
@@ -720,7 +766,26 @@ class TrajectoryFit:
         if self.dimension == 2:
             arguments.append(self.landing_window)
             guesses.append(tl0)
-        out, report = _call(solver, [*arguments, *guesses], guesses, fresh)
+        reports = []
+        for hessian in HESSIANS:
+            key = _solver_key(fm, self.dimension, size, verbose, hessian)
+            solver, fresh = compiled(key, lambda: _build(fm, self.dimension, size, verbose, hessian))
+            out, report = _call(solver, [*arguments, *guesses], guesses, fresh)
+            reports.append(report)
+            if report.success:
+                break
+        if len(reports) > 1:
+            report = SolverReport(
+                report.status,
+                report.success,
+                sum(r.iterations for r in reports),
+                sum(r.time_s for r in reports),
+                sum(r.build_time_s for r in reports),
+            )
+            self.notes.append(
+                f"the Gauss-Newton solve stopped ({reports[0].status}, {reports[0].iterations} iterations); "
+                "solved again with the exact Hessian from the same guess"
+            )
         q = np.asarray(out[0]).reshape(-1)
         tk = float(out[1])
         tl = float(out[3]) if self.dimension == 2 else self.landing_window[0]
