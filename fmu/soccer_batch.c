@@ -3,8 +3,8 @@
  * Included at the end of the translation unit that soccer_casadi/batch/codegen.py
  * generates for one model, so gcc inlines the model into the loop; that unit
  * provides the generated Runge-Kutta steps and dispatch (sc_advance, sc_guards,
- * sc_jet, sc_reset, sc_lanes_adv), the tables sc_dense and sc_laned, SC_NP,
- * SC_SZ_W and SC_LANES, and includes soccer_automaton.h (phase and kind codes,
+ * sc_jet, sc_kinks, sc_reset, sc_lanes_adv), the tables sc_dense, sc_n_kinks and
+ * sc_laned, SC_NP, SC_MAX_KINKS, SC_SZ_W and SC_LANES, and includes soccer_automaton.h (phase and kind codes,
  * guards per phase), and includes the shared event engine soccer_events.c just
  * before this file, which finds the guard crossings (soccer_events.h).
  *
@@ -13,6 +13,10 @@
  * - fixed steps of at most h_max[phase] (ending on the output grid when one is
  *   asked for), each a generated Runge-Kutta step that also returns every
  *   guard's value and rate at its end;
+ * - in the phases with kink functions (sc_n_kinks: FLIGHT with a table), a step over
+ *   which one changes sign (a branch of the right-hand side switches) is cut at the
+ *   linear estimate of the crossing and taken again; that kink is not looked at for
+ *   the cut step and the one after it, which starts next to it (codegen.py);
  * - a step reaches at most SC_GUARD_REACH times the linear prediction
  *   g / -dg/dt of an armed, falling guard's crossing. A guard that is concave
  *   on its way down (a falling ball's height) crosses before that prediction,
@@ -58,6 +62,8 @@
 #define SC_NX SA_NX
 /* a step reaches at most this many times the linear prediction of a falling guard's crossing */
 #define SC_GUARD_REACH 1.5
+/* a kink this close to a step's start or end (as a fraction of it) does not cut the step */
+#define SC_KINK_MARGIN 1e-3
 /* most Newton steps of a root on a quintic */
 #define SC_MAX_NEWTON 100
 #if SA_MAX_GUARDS > 32
@@ -79,8 +85,8 @@ typedef struct {
 /* SeGuardFn: guard j after the Runge-Kutta step of length tau from the span start */
 static int sc_step_guard(void* context, int j, double tau, double* g, double* r) {
   const sc_span* s = (const sc_span*) context;
-  double x[SC_NX], gv[SA_MAX_GUARDS], rv[SA_MAX_GUARDS];
-  sc_advance(s->phase, s->t0, s->x0, s->p, tau, x, gv, rv, s->w);
+  double x[SC_NX], gv[SA_MAX_GUARDS], rv[SA_MAX_GUARDS], cv[SC_MAX_KINKS];
+  sc_advance(s->phase, s->t0, s->x0, s->p, tau, x, gv, rv, cv, s->w);
   *g = gv[j];
   *r = rv[j];
   return !(isfinite(*g) && isfinite(*r));
@@ -262,7 +268,7 @@ static int sc_dense_events(const sc_dense_span* d, int ng, unsigned cand, const 
   /* passive events before the one that ends the step, in time order; at each it is
      disarmed too (se_disarm_after) and a guard already <= 0 and not rising there
      fires at once (a ball that hops without rising above y = 0 lands at its apex) */
-  double x[SC_NX], g[SA_MAX_GUARDS], r[SA_MAX_GUARDS];
+  double x[SC_NX], g[SA_MAX_GUARDS], r[SA_MAX_GUARDS], c[SC_MAX_KINKS];
   for (;;) {
     int j = -1;
     for (int i = 0; i < ng; ++i) {
@@ -284,7 +290,7 @@ static int sc_dense_events(const sc_dense_span* d, int ng, unsigned cand, const 
     }
   }
   if (fire >= 0 && smooth[fire]) sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, *s_end, xe);
-  else if (fire >= 0) sc_advance(d->phase, d->t, d->x0, d->p, *s_end * d->h, xe, g, r, d->w);
+  else if (fire >= 0) sc_advance(d->phase, d->t, d->x0, d->p, *s_end * d->h, xe, g, r, c, d->w);
   return fire;
 }
 
@@ -339,8 +345,10 @@ typedef struct {
   double t, t_next, next_grid;
   double x[SC_NX], xe[SC_NX];
   double g0[SA_MAX_GUARDS], r0[SA_MAX_GUARDS];
-  int phase, grid_index, n_events, fresh, done, cur, have[2];
-  unsigned disarmed;
+  double c0[SC_MAX_KINKS]; /* kink functions at the step start */
+  double h_cut;            /* > 0: the next step is cut to this length (s) at a kink */
+  int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold;
+  unsigned disarmed, kink_off; /* kink_off: kinks not looked at for kink_hold more steps */
   sc_jetv jets[2]; /* jets[cur] belongs to the step start */
   double w[SC_SZ_W];
 } sc_kick;
@@ -368,6 +376,9 @@ static void sc_load(sc_kick* k, const sc_args* a, long i) {
   k->cur = 0;
   k->have[0] = k->have[1] = 0;
   k->disarmed = 0u;
+  k->h_cut = 0.0;
+  k->kink_off = 0u;
+  k->kink_hold = 0;
   sc_sample(&k->o, a->n_grid, 0, k->x, k->phase);
 }
 
@@ -410,6 +421,10 @@ static int sc_plan(sc_kick* k) {
     k->fresh = 0;
     k->have[k->cur] = 0;
     sc_guards(phase, k->t, k->x, k->p, k->g0, k->r0, k->w);
+    if (sc_n_kinks[phase]) sc_kinks(phase, k->t, k->x, k->p, k->c0, k->w);
+    k->h_cut = 0.0;
+    k->kink_off = 0u;
+    k->kink_hold = 0;
     int now = se_immediate(ng, k->g0, k->r0, k->disarmed, sa_passive_mask[phase]);
     if (now >= 0) {
       memcpy(k->xe, k->x, sizeof(k->x));
@@ -417,7 +432,7 @@ static int sc_plan(sc_kick* k) {
       return 0;
     }
   }
-  double t = k->t, t_next = t + a->h_max[phase];
+  double t = k->t, t_next = t + (k->h_cut > 0.0 ? fmin(k->h_cut, a->h_max[phase]) : a->h_max[phase]);
   k->next_grid = INFINITY;
   if (a->dt > 0.0) {
     k->next_grid = k->grid_index * a->dt;
@@ -436,11 +451,35 @@ static int sc_plan(sc_kick* k) {
   return 1;
 }
 
-/* finish the planned step from its end state x1 and guard values and rates g1, r1 */
-static void sc_complete(sc_kick* k, const double* x1, const double* g1, const double* r1) {
+/* the step (t, t + h] cut at the first kink that changes sign over it: its length (s),
+   or 0 if none does (far enough from the ends, SC_KINK_MARGIN); *which is that kink */
+static double sc_kink_cut(const sc_kick* k, const double* c1, double h, int* which) {
+  double cut = 0.0;
+  for (int j = 0; j < sc_n_kinks[k->phase]; ++j) {
+    double a = k->c0[j], b = c1[j];
+    if (((k->kink_off >> j) & 1u) || (a < 0.0) == (b < 0.0)) continue;
+    double s = a / (a - b);
+    if (s > SC_KINK_MARGIN && s < 1.0 - SC_KINK_MARGIN && (cut == 0.0 || s * h < cut)) { cut = s * h; *which = j; }
+  }
+  return cut;
+}
+
+/* finish the planned step from its end state x1, guard values and rates g1, r1 and kink
+   functions c1 */
+static void sc_complete(sc_kick* k, const double* x1, const double* g1, const double* r1, const double* c1) {
   int phase = k->phase, ng = sa_n_guards[phase], fire;
   double h = k->t_next - k->t, s_end = 1.0;
   k->have[1 - k->cur] = 0;
+  if (sc_n_kinks[phase]) {
+    int j = 0;
+    double cut = sc_kink_cut(k, c1, h, &j);
+    if (cut > 0.0) { /* taken again, shorter: this step is dropped */
+      k->h_cut = cut;
+      k->kink_off = 1u << j;
+      k->kink_hold = 2;
+      return;
+    }
+  }
   unsigned cand = se_candidates(ng, k->g0, k->r0, g1, r1, k->disarmed);
   if (!cand) {
     fire = -1;
@@ -454,11 +493,11 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   } else {
     sc_span span = {phase, k->t, k->x, k->p, k->w};
     SeStep step = {sc_step_guard, &span, h, se_time_tolerance(SA_EVENT_TOL, k->t)};
-    double tau = 0.0, g[SA_MAX_GUARDS], r[SA_MAX_GUARDS];
+    double tau = 0.0, g[SA_MAX_GUARDS], r[SA_MAX_GUARDS], c[SC_MAX_KINKS];
     if (se_first_crossing(&step, ng, k->g0, k->r0, g1, r1, k->disarmed, &fire, &tau)) { sc_end(k, SC_NOT_FINITE); return; }
     if (fire >= 0) { /* the event's state: the Runge-Kutta step to it */
       s_end = tau / h;
-      sc_advance(phase, k->t, k->x, k->p, tau, k->xe, g, r, k->w);
+      sc_advance(phase, k->t, k->x, k->p, tau, k->xe, g, r, c, k->w);
     }
   }
   if (k->o.n_planes) sc_planes(&k->o, phase, k->t, k->x, s_end * h, fire >= 0 ? k->xe : x1, k->p, k->w);
@@ -471,6 +510,9 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   memcpy(k->x, x1, sizeof(k->x));
   memcpy(k->g0, g1, ng * sizeof(double));
   memcpy(k->r0, r1, ng * sizeof(double));
+  memcpy(k->c0, c1, sc_n_kinks[phase] * sizeof(double));
+  k->h_cut = 0.0;
+  if (k->kink_hold > 0 && --k->kink_hold == 0) k->kink_off = 0u;
   k->cur = 1 - k->cur;
   if (k->a->dt > 0.0 && fabs(k->t - k->next_grid) <= 1e-12 * fmax(1.0, k->t)) {
     sc_sample(&k->o, k->a->n_grid, k->grid_index, k->x, phase);
@@ -479,9 +521,9 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
 
 /* one planned step advanced by the scalar generated code */
 static void sc_step_scalar(sc_kick* k) {
-  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS];
-  sc_advance(k->phase, k->t, k->x, k->p, k->t_next - k->t, x1, g1, r1, k->w);
-  sc_complete(k, x1, g1, r1);
+  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS];
+  sc_advance(k->phase, k->t, k->x, k->p, k->t_next - k->t, x1, g1, r1, c1, k->w);
+  sc_complete(k, x1, g1, r1, c1);
 }
 
 #ifdef SC_LANES
@@ -492,7 +534,8 @@ static void sc_step_scalar(sc_kick* k) {
 static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
   double T[SC_LANES], H[SC_LANES], X[SC_NX * SC_LANES], P[SC_NP * SC_LANES];
   double X1[SC_NX * SC_LANES], G1[SA_MAX_GUARDS * SC_LANES], R1[SA_MAX_GUARDS * SC_LANES];
-  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS];
+  double C1[SC_MAX_KINKS * SC_LANES];
+  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS];
   int live[SC_LANES] = {0};
   long next = i0;
   memset(X, 0, sizeof(X));
@@ -528,12 +571,13 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
           H[l] = 0.0;
         }
       }
-      sc_lanes_adv(phase, T, X, P, H, X1, G1, R1);
+      sc_lanes_adv(phase, T, X, P, H, X1, G1, R1, C1);
       for (int l = 0; l < SC_LANES; ++l) {
         if (!((group >> l) & 1u)) continue;
         for (int i = 0; i < SC_NX; ++i) x1[i] = X1[i * SC_LANES + l];
         for (int j = 0; j < sa_n_guards[phase]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
-        sc_complete(&lanes[l], x1, g1, r1);
+        for (int j = 0; j < sc_n_kinks[phase]; ++j) c1[j] = C1[j * SC_LANES + l];
+        sc_complete(&lanes[l], x1, g1, r1, c1);
       }
       ready &= ~group;
     }

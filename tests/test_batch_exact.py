@@ -40,11 +40,13 @@ def _assert_counts_equal(trajectory, counts):
 @pytest.mark.parametrize(
     "air",
     [
-        Air(), Air(lift="power"), Air(drag="paper", lift="none"), Air(lift="none"),
+        Air(), Air(lift="power"), Air(drag="paper", lift="none"), Air(lift="none"), Air(drag="crisis"),
+        Air(drag="table"),
         Air(lift="none", wind=(-5.0, 0.0, 3.0), wind_profile="log"),
         Air(lift="none", wind_profile="table", wind_table="wind_gust_example.csv"),
     ],
-    ids=["lift-table", "lift-power", "paper-drag", "quadratic-long-steps", "log-wind", "gust-table"],
+    ids=["lift-table", "lift-power", "paper-drag", "quadratic-long-steps", "crisis-lift-table", "drag-table-lift-table",
+         "log-wind", "gust-table"],
 )
 def test_flight_to_touchdown_matches_simulate(air):
     ground = load_ground("none")

@@ -34,6 +34,11 @@ from soccer_casadi.resources import resource_dir
 COMPILE_FLAGS = ("-O3", "-march=native", "-mprefer-vector-width=256", "-fopenmp", "-fPIC", "-fvisibility=hidden", "-shared", "-fno-math-errno")
 
 
+#: Libraries linked: libm, and on x86-64 Linux glibc's vector math library libmvec, whose
+#: 4-lane exp, log and pow the lane steps call (:data:`soccer_casadi.batch.codegen._VECTOR_MATH`).
+LINK_FLAGS = ("-lm", "-lmvec") if (platform.system(), platform.machine()) == ("Linux", "x86_64") else ("-lm",)
+
+
 #: The hand-written C of every kernel, from the ``fmu/`` resource folder.
 ENGINE_FILES = (ENGINE_NAME, LOOP_NAME, "soccer_events.h")
 
@@ -77,7 +82,7 @@ def cache_key(generated: Mapping[str, str]) -> str:
     digest = hashlib.sha256()
     files = kernel_files(generated)
     parts = [part for name in sorted(files) for part in (name, files[name])]
-    for part in (*parts, _compiler(), " ".join(COMPILE_FLAGS), machine_signature()):
+    for part in (*parts, _compiler(), " ".join(COMPILE_FLAGS + LINK_FLAGS), machine_signature()):
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:24]
@@ -95,7 +100,7 @@ def compiled_library(generated: Mapping[str, str]) -> Path:
         for name, text in kernel_files(generated).items():
             (Path(work) / name).write_text(text)
         built = Path(work) / "kernel.so"
-        command = [_compiler(), *COMPILE_FLAGS, "-I", work, str(Path(work) / KERNEL_NAME), "-o", str(built), "-lm"]
+        command = [_compiler(), *COMPILE_FLAGS, "-I", work, str(Path(work) / KERNEL_NAME), "-o", str(built), *LINK_FLAGS]
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
             raise BuildError(f"compiling the batch kernel failed: {result.stderr.strip()[:2000]}")

@@ -4,9 +4,12 @@ For every phase of a :class:`~soccer_casadi.model.hybrid.HybridModel` three kind
 CasADi Functions are built from the phase's own ``rhs``, guards and resets and
 turned into C by :class:`casadi.CodeGenerator`:
 
-``sc_adv_<k>(t, x, p, h) -> (x_next, g, r)``
-    One explicit Runge-Kutta step (order 6 by default) of length ``h`` from ``(t, x)`` and the
-    values ``g`` and rates ``r`` of every guard of the phase at the end.
+``sc_adv_<k>(t, x, p, h) -> (x_next, g, r, c)``
+    One explicit Runge-Kutta step (order 6 by default) of length ``h`` from ``(t, x)``, the
+    values ``g`` and rates ``r`` of every guard of the phase at the end, and the values ``c``
+    of its kink functions there (:func:`kink_functions`).
+``sc_knk_<k>(t, x, p) -> c``
+    The kink functions at a state.
 ``sc_grd_<k>(t, x, p) -> (g, r)``
     Guard values and rates at a state.
 ``sc_rst_<k>_<j>(t, x, p) -> (x_plus, next_phase)``
@@ -29,6 +32,15 @@ events are instead located on the step's quintic Hermite interpolant (values,
 first and second derivatives at both ends), without re-integrating; there a
 *passive* guard (not switching, identity reset into the same phase: the apex)
 is recorded without ending the step.
+
+Kinks: a right-hand side built with ``if_else`` (a PCHIP table's segments) is only
+piecewise smooth, and a Runge-Kutta step across a switch of a branch loses the order
+of the method. In the phases of :data:`KINK_PHASES` the operands of every comparison
+in the right-hand side that depends on the time or state give a kink function
+a - b (for ``a < b``); a step over which one changes sign is cut at its linear
+estimate of the crossing and taken again, so the kink lies within a few per cent of
+a step from the step's end (the local error of a step with a kink at a distance
+delta from its end is of order delta^4).
 """
 
 from __future__ import annotations
@@ -47,6 +59,13 @@ from soccer_casadi.model.runge_kutta import RK6, Tableau, rk_step
 #: step is accurate to ~h^6 |x^(6)| / 46080, below 1e-9 m there. CONTACT's
 #: regularised friction and ROLL's kink at zero speed are not smooth enough.
 DENSE_PHASES = (Phase.FLIGHT,)
+#: Phases whose steps are cut at the switches of their right-hand side's branches (long
+#: steps): FLIGHT. CONTACT and ROLL take short steps and keep their fixed ones.
+KINK_PHASES = (Phase.FLIGHT,)
+#: Operations with a kink where their operands' difference (or their operand) changes sign:
+#: comparisons (the condition of an ``if_else``), max, min and abs.
+_KINKED_BINARY = (ca.OP_LT, ca.OP_LE, ca.OP_FMAX, ca.OP_FMIN)
+_KINKED_UNARY = (ca.OP_FABS,)
 
 
 def _guard_outputs(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -67,13 +86,39 @@ def jet_outputs(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> list[ca.SX]:
     return [f, _along_flow(f, t, x, f), values, rates, _along_flow(rates, t, x, f)]
 
 
+def kink_functions(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
+    """The kink functions of a phase in :data:`KINK_PHASES` (empty for the others), symbolic.
+
+    One entry a - b for every comparison ``a < b`` or ``a <= b`` and every
+    ``fmax(a, b)`` and ``fmin(a, b)``, and a for every ``fabs(a)``, in the phase's
+    right-hand side whose value can change along a trajectory (it depends on the
+    time or the state): the branch of every ``if_else`` switches, and max, min and
+    abs turn, where one changes sign. A smooth function written with them (the
+    drag crisis's softplus, sharp over a C_d width of 0.002) is cut at the middle
+    of its transition.
+    """
+    if pm.phase not in KINK_PHASES:
+        return ca.SX(0, 1)
+    rhs = ca.Function("rhs", [t, x, p], [pm.rhs(t, x, p)])
+    nodes = rhs.instructions_sx()
+    moving = ca.vertcat(t, x)
+    kinks = []
+    for k in range(rhs.n_instructions()):
+        op = rhs.instruction_id(k)
+        if op in _KINKED_BINARY or op in _KINKED_UNARY:
+            node = nodes[k]
+            if ca.depends_on(node, moving):
+                kinks.append(node.dep(0) - node.dep(1) if op in _KINKED_BINARY else node.dep(0))
+    return ca.densify(ca.vertcat(*kinks)) if kinks else ca.SX(0, 1)
+
+
 #: Common subexpressions (parameter groups, the speed shared by drag and spin
 #: decay, stage-invariant terms) are computed once: ~25 % fewer operations per step.
 FUNCTION_OPTIONS = {"cse": True}
 
 
 def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> list[ca.Function]:
-    """The advance, guard, jet and reset Functions of one phase (names as in the module docstring)."""
+    """The advance, guard, jet, kink and reset Functions of one phase (names as in the module docstring)."""
     t = ca.SX.sym("t")
     h = ca.SX.sym("h")
     x = ca.SX.sym("x", NX)
@@ -81,10 +126,13 @@ def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> lis
     k = int(pm.phase)
     x_next = rk_step(lambda ts, xs: pm.rhs(ts, xs, p), t, x, h, tableau)
     g_next, r_next = _guard_outputs(pm, t + h, x_next, p)
+    kinks = kink_functions(pm, t, x, p)
+    c_next = ca.substitute(kinks, ca.vertcat(t, x), ca.vertcat(t + h, x_next)) if kinks.numel() else kinks
     functions = [
-        ca.Function(f"sc_adv_{k}", [t, x, p, h], [ca.densify(x_next), g_next, r_next], FUNCTION_OPTIONS),
+        ca.Function(f"sc_adv_{k}", [t, x, p, h], [ca.densify(x_next), g_next, r_next, c_next], FUNCTION_OPTIONS),
         ca.Function(f"sc_grd_{k}", [t, x, p], list(_guard_outputs(pm, t, x, p)), FUNCTION_OPTIONS),
         ca.Function(f"sc_jet_{k}", [t, x, p], jet_outputs(pm, t, x, p), FUNCTION_OPTIONS),
+        ca.Function(f"sc_knk_{k}", [t, x, p], [kinks], FUNCTION_OPTIONS),
     ]
     for j, guard in enumerate(pm.guards):
         x_plus, code = guard.reset(t, x, p)
@@ -105,13 +153,25 @@ _C_FORMS = {
     ca.OP_SQ: "({0}*{0})", ca.OP_TWICE: "(2.*{0})", ca.OP_SIGN: "(({0})>0 ? 1. : (({0})<0 ? -1. : 0.))",
     ca.OP_AND: "(double)((({0})!=0) & (({1})!=0))", ca.OP_OR: "(double)((({0})!=0) | (({1})!=0))",
 }
+#: glibc's vector math library (libmvec, linked by :mod:`soccer_casadi.batch.build` on
+#: x86-64 Linux) has 4-lane exp, log, pow, sin and cos; declared ``simd`` here, gcc calls
+#: them in the lane steps instead of four scalar calls (glibc declares them so only under
+#: -ffast-math, which the kernel is not compiled with). They keep IEEE special values and
+#: are accurate to 4 ulp (the scalar libm to 1).
+_VECTOR_MATH = "#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__GLIBC__) && defined(_OPENMP)\n" + "".join(
+    f"#pragma omp declare simd notinbranch\nextern double {name}({args});\n"
+    for name, args in (("exp", "double"), ("log", "double"), ("pow", "double, double"), ("sin", "double"), ("cos", "double"))
+) + "#endif\n"
 #: gcc vectorises fmax/fmin (as maxpd/minpd) only under finite-math-only, and
-#: cannot if-convert a loop of a dozen selects instead (CONTACT's step). The lane
-#: steps are compiled so; they test nothing for NaN, and a kick whose state stops
-#: being finite is still caught by the event loop, compiled without it.
+#: cannot if-convert a loop of a dozen selects instead (CONTACT's step); nor a loop
+#: of selects between values it would compute only on one side (a table's segments,
+#: C_L(S)) unless floating-point operations may be computed where they are not used
+#: (no-trapping-math: the kernel never enables FP traps, and no result changes). The
+#: lane steps are compiled so; they test nothing for NaN, and a kick whose state
+#: stops being finite is still caught by the event loop, compiled without them.
 _LANE_PRAGMAS = (
     "#if defined(__GNUC__) && !defined(__clang__)\n#pragma GCC push_options\n"
-    "#pragma GCC optimize (\"finite-math-only\")\n#endif\n",
+    "#pragma GCC optimize (\"finite-math-only\", \"no-trapping-math\")\n#endif\n" + _VECTOR_MATH,
     "#if defined(__GNUC__) && !defined(__clang__)\n#pragma GCC pop_options\n#endif\n",
 )
 #: Operations a lane step may contain: arithmetic, comparisons, logic, select and
@@ -132,16 +192,40 @@ def _operation(op: int, operands: list[str]) -> str:
     return ca.print_operator(node, operands)
 
 
+def _shared_divisors(function: ca.Function) -> dict[int, int]:
+    """Instruction -> count, for every value that divides two or more others in ``function``.
+
+    A value is named by the instruction that computes it (CasADi reuses work
+    registers); its divisions become products with one reciprocal (a division
+    costs several multiplications: the C_L(S)/S table divides by S five times per
+    evaluation, every force by the mass).
+    """
+    writer: dict[int, int] = {}
+    uses: dict[int, int] = {}
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        if op == ca.OP_DIV:
+            value = writer[function.instruction_input(k)[1]]
+            uses[value] = uses.get(value, 0) + 1
+        if op != ca.OP_OUTPUT:
+            writer[function.instruction_output(k)[0]] = k
+    return {value: count for value, count in uses.items() if count >= 2}
+
+
 def lane_source(function: ca.Function, name: str) -> str | None:
     """C of ``function`` applied to :data:`LANES` argument sets at once, or ``None`` if it cannot be.
 
     Arguments and results are lane-major arrays (element ``i`` of lane ``l``
     at ``[i * LANES + l]``); the body is the Function's own SX algorithm in
     one ``omp simd`` loop over the lanes, so the compiler vectorises across
-    kicks. ``None`` if the algorithm has an operation outside the lane set.
+    kicks. A value that divides several others is inverted once and the
+    divisions become products (:func:`_shared_divisors`; equal to rounding).
+    ``None`` if the algorithm has an operation outside the lane set.
     """
     arguments = [f"const double* restrict i{k}" for k in range(function.n_in())]
     results = [f"double* restrict o{k}" for k in range(function.n_out())]
+    shared = _shared_divisors(function)
+    writer: dict[int, int] = {}
     body = []
     for k in range(function.n_instructions()):
         op = function.instruction_id(k)
@@ -150,14 +234,20 @@ def lane_source(function: ca.Function, name: str) -> str | None:
             body.append(f"w{outputs[0]} = i{inputs[0]}[{inputs[1]} * SC_LANES + l];")
         elif op == ca.OP_OUTPUT:
             body.append(f"o{outputs[0]}[{outputs[1]} * SC_LANES + l] = w{inputs[0]};")
+            continue
         elif op == ca.OP_CONST:
             value = function.instruction_constant(k)
             literal = repr(value) if math.isfinite(value) else "NAN" if math.isnan(value) else f"{math.copysign(1, value):+.0f} * INFINITY"
             body.append(f"w{outputs[0]} = {literal};")
+        elif op == ca.OP_DIV and writer[inputs[1]] in shared:
+            body.append(f"w{outputs[0]} = w{inputs[0]} * q{writer[inputs[1]]};")
         elif op in _LANE_OPS:
             body.append(f"w{outputs[0]} = {_operation(op, [f'w{i}' for i in inputs])};")
         else:
             return None
+        writer[outputs[0]] = k
+        if k in shared:
+            body.append(f"const double q{k} = 1. / w{outputs[0]};")
     work = ", ".join(f"w{i}" for i in range(max(function.sz_w(), 1)))
     return "\n".join(
         [f"static void {name}({', '.join(arguments + results)}) {{",
@@ -169,38 +259,45 @@ def lane_source(function: ca.Function, name: str) -> str | None:
     ) + "\n"
 
 
-def _lanes(model: HybridModel, integrated: list[PhaseModel], tableau: Tableau) -> str:
+def _lanes(functions: dict[Phase, list[ca.Function]]) -> str:
     """Lane steps of every phase whose step allows them, the table ``sc_laned`` and ``sc_lanes_adv``."""
     sources, laned = [], set()
-    for pm in integrated:
-        source = lane_source(phase_functions(model, pm, tableau)[0], f"sc_lanes_adv_{int(pm.phase)}")
+    for phase, phase_set in functions.items():
+        source = lane_source(phase_set[0], f"sc_lanes_adv_{int(phase)}")
         if source is not None:
             sources.append(source)
-            laned.add(pm.phase)
+            laned.add(phase)
     if not laned:
         return ""
     lines = [f"#define SC_LANES {LANES}", _LANE_PRAGMAS[0], *sources, _LANE_PRAGMAS[1],
              "static const int sc_laned[SA_N_PHASES] = {" + ", ".join(str(int(ph in laned)) for ph in Phase) + "};",
              "static void sc_lanes_adv(int phase, const double* t, const double* x, const double* p, const double* h,",
-             "                         double* xn, double* g, double* r) {",
+             "                         double* xn, double* g, double* r, double* c) {",
              "  switch (phase) {"]
-    lines += [f"    case {int(ph)}: sc_lanes_adv_{int(ph)}(t, x, p, h, xn, g, r); break;" for ph in sorted(laned)]
+    lines += [f"    case {int(ph)}: sc_lanes_adv_{int(ph)}(t, x, p, h, xn, g, r, c); break;" for ph in sorted(laned)]
     lines += ["    default: break;", "  }", "}"]
     return "\n".join(lines) + "\n"
 
 
-def _dispatch(model: HybridModel, integrated: list[PhaseModel]) -> str:
-    """C switch functions that route a phase code to its generated Functions, and the table ``sc_dense``."""
+def _dispatch(model: HybridModel, functions: dict[Phase, list[ca.Function]]) -> str:
+    """C switch functions that route a phase code to its generated Functions, and the tables ``sc_dense``, ``sc_n_kinks``."""
     width = model.automaton.max_guards
+    n_kinks = {phase: phase_set[3].nnz_out(0) for phase, phase_set in functions.items()}
     lines = [
         f"#define SC_NP {model.p.numel()}",
+        f"#define SC_MAX_KINKS {max([1, *n_kinks.values()])}",
         "static const int sc_dense[SA_N_PHASES] = {" + ", ".join(
             str(int(ph in DENSE_PHASES and ph in model.phases)) for ph in Phase) + "};",
+        "static const int sc_n_kinks[SA_N_PHASES] = {" + ", ".join(str(n_kinks.get(ph, 0)) for ph in Phase) + "};",
     ]
     adv = ["static void sc_advance(int phase, double t, const double* x, const double* p, double h,",
-           "                       double* xn, double* g, double* r, double* w) {",
+           "                       double* xn, double* g, double* r, double* c, double* w) {",
            "  const double* arg[4] = {&t, x, p, &h};",
-           "  double* res[3] = {xn, g, r};",
+           "  double* res[4] = {xn, g, r, c};",
+           "  switch (phase) {"]
+    knk = ["static void sc_kinks(int phase, double t, const double* x, const double* p, double* c, double* w) {",
+           "  const double* arg[3] = {&t, x, p};",
+           "  double* res[1] = {c};",
            "  switch (phase) {"]
     grd = ["static void sc_guards(int phase, double t, const double* x, const double* p,",
            "                      double* g, double* r, double* w) {",
@@ -218,18 +315,21 @@ def _dispatch(model: HybridModel, integrated: list[PhaseModel]) -> str:
            "  double code = 0.0;",
            "  double* res[2] = {xp, &code};",
            "  switch (phase * SA_MAX_GUARDS + j) {"]
-    for pm in integrated:
-        k = int(pm.phase)
+    for phase, phase_set in functions.items():
+        k = int(phase)
         adv.append(f"    case {k}: sc_adv_{k}(arg, res, 0, w, 0); break;")
         grd.append(f"    case {k}: sc_grd_{k}(arg, res, 0, w, 0); break;")
         jet.append(f"    case {k}: sc_jet_{k}(arg, res, 0, w, 0); break;")
-        for j in range(len(pm.guards)):
+        if n_kinks[phase]:
+            knk.append(f"    case {k}: sc_knk_{k}(arg, res, 0, w, 0); break;")
+        for j in range(len(phase_set) - 4):
             rst.append(f"    case {k * width + j}: sc_rst_{k}_{j}(arg, res, 0, w, 0); break;")
     adv += ["    default: break;", "  }", "}"]
     grd += ["    default: break;", "  }", "}"]
     jet += ["    default: break;", "  }", "}"]
+    knk += ["    default: break;", "  }", "}"]
     rst += ["    default: return -2;", "  }", "  return (int) lround(code);", "}"]
-    return "\n".join(lines + adv + grd + jet + rst) + "\n"
+    return "\n".join(lines + adv + grd + jet + knk + rst) + "\n"
 
 
 #: Names of the generated files of a kernel: the translation unit and the automaton header it includes.
@@ -262,15 +362,15 @@ def generate_source(model: HybridModel, tableau: Tableau = RK6, lanes: bool = Tr
         dispatch, then ``#include`` of :data:`ENGINE_NAME` and
         :data:`LOOP_NAME`) and the automaton header; identical models give identical text (it is the cache key).
     """
-    integrated = [pm for ph, pm in model.phases.items() if ph != Phase.REST]
+    functions = {ph: phase_functions(model, pm, tableau) for ph, pm in model.phases.items() if ph != Phase.REST}
     generator = ca.CodeGenerator(KERNEL_NAME, {"with_header": False, "casadi_real": "double"})
     work = 0
-    for pm in integrated:
-        for function in phase_functions(model, pm, tableau):
+    for phase_set in functions.values():
+        for function in phase_set:
             generator.add(function)
             work = max(work, function.sz_w())
     header = f'#include "{HEADER_NAME}"\n#define SC_SZ_W {max(work, 1)}\n'
-    header += _lanes(model, integrated, tableau) if lanes else ""
+    header += _lanes(functions) if lanes else ""
     includes = "".join(f'#include "{name}"\n' for name in (ENGINE_NAME, LOOP_NAME))
-    kernel = generator.dump() + "\n" + header + _dispatch(model, integrated) + includes
+    kernel = generator.dump() + "\n" + header + _dispatch(model, functions) + includes
     return {KERNEL_NAME: kernel, HEADER_NAME: automaton_header(model.automaton)}

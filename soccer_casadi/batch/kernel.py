@@ -35,6 +35,7 @@ from __future__ import annotations
 import ctypes
 import math
 import os
+import re
 from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Mapping, Sequence
@@ -57,6 +58,14 @@ from soccer_casadi.model.physics.goal import Goal
 EVENT_KINDS = CORE_KINDS
 #: Most events one kick may have before its status says runaway (as in simulate()).
 MAX_EVENTS = 10_000
+
+#: Groups of per-kick results that ``outputs`` may choose (:class:`BatchResult`):
+#: ``landing`` (landing_t, landing_position), ``apex``, ``rest``, ``events``
+#: (event_counts, touchdowns) and ``final`` (final_t, final_state, final_phase).
+OUTPUTS = ("landing", "apex", "rest", "events", "final")
+#: Kicks per call of the compiled kernel: the results not asked for live only in
+#: buffers of this many kicks, so memory grows with N only by what is kept.
+STREAM_BLOCK = 1 << 16
 
 #: Kernel status codes, per kick.
 STATUS_OK = 0
@@ -126,6 +135,9 @@ class BatchResult:
 
     Attributes
     ----------
+    Every array but ``status`` is ``None`` if its group was not among the
+    ``outputs`` asked for (:data:`OUTPUTS`).
+
     landing_t : numpy.ndarray
         (N,) time of the first touchdown (s).
     landing_position : numpy.ndarray
@@ -155,17 +167,17 @@ class BatchResult:
         The model's event kinds (:attr:`HybridModel.event_kinds`), one per column of ``event_counts``.
     """
 
-    landing_t: np.ndarray
-    landing_position: np.ndarray
-    apex_t: np.ndarray
-    apex_position: np.ndarray
-    touchdowns: np.ndarray
+    landing_t: np.ndarray | None
+    landing_position: np.ndarray | None
+    apex_t: np.ndarray | None
+    apex_position: np.ndarray | None
+    touchdowns: np.ndarray | None
     rest_t: np.ndarray | None
     rest_position: np.ndarray | None
-    event_counts: np.ndarray
-    final_t: np.ndarray
-    final_state: np.ndarray
-    final_phase: np.ndarray
+    event_counts: np.ndarray | None
+    final_t: np.ndarray | None
+    final_state: np.ndarray | None
+    final_phase: np.ndarray | None
     status: np.ndarray
     sample_t: np.ndarray | None = None
     samples: np.ndarray | None = field(default=None, repr=False)
@@ -175,32 +187,35 @@ class BatchResult:
     event_kinds: tuple[str, ...] = CORE_KINDS
 
     def __len__(self) -> int:
-        return len(self.landing_t)
+        return len(self.status)
 
     def count(self, kind: str) -> np.ndarray:
         """(N,) number of events of one kind (a name of :attr:`event_kinds`)."""
+        if self.event_counts is None:
+            raise ParameterError("the event counts were not asked for: add \"events\" to outputs")
         if kind not in self.event_kinds:
             raise ParameterError(f"unknown event kind {kind!r}; choose one of: {', '.join(self.event_kinds)}")
         return self.event_counts[:, self.event_kinds.index(kind)]
 
 
-#: FLIGHT steps (s), measured against simulate() at 1e-10 on random spinning
-#: kicks (landing and apex, worst of 8-150 kicks): quadratic drag without lift
-#: and a constant wind is smooth, 0.4 s gives 0.02 mm and 1e-6 s; with the
-#: power-law lift, 0.2 s gives 0.005 mm and 6e-7 s (0.4 s: 2e-5 s); with the
-#: C_L(S) table, 0.05 s gives 0.03 mm and 1.4e-6 s (0.1 s: 7e-6 s). The
-#: other laws have kinks in the state or in time: the log wind profile at
-#: 0.4 s is 2 cm off, at 0.05 s 0.13 mm and 2e-6 s.
-SMOOTH_FLIGHT_STEP = 0.4
-POWER_LIFT_FLIGHT_STEP = 0.2
-KINKED_FLIGHT_STEP = 0.05
+#: FLIGHT steps (s) per drag law, lift law and wind profile; an air model takes the
+#: shortest of its three. Measured against simulate() at 1e-10 on random spinning kicks
+#: (landing and apex, worst of 8-12 kicks, seed 6; bench/results/batch.md), with the
+#: steps cut at the kinks of tables and of max/min/abs (codegen.kink_functions): quadratic
+#: drag without lift 0.4 s gives 0.02 mm and 1e-6 s; the C_L(S) table at 0.2 s 0.02 mm
+#: and 1.4e-6 s (0.3 s: 1.2e-5 s); the power-law lift at 0.2 s 0.005 mm and 6e-7 s; the
+#: per-axis ``paper`` law at 0.4 s 0.006 mm; the drag crisis at 0.1 s 0.09 mm and 6.7e-6 s
+#: (0.15 s: 1.3e-5 s); the C_d(Re) table at 0.1 s 2e-4 mm (0.2 s: 1.1e-5 s); a wind time
+#: table at 0.4 s 0.03 mm and 1.3e-6 s; the log wind profile at 0.05 s 0.13 mm and 2e-6 s
+#: (0.1 s: 1.5e-5 s).
+DRAG_FLIGHT_STEP = {"quadratic": 0.4, "paper": 0.4, "crisis": 0.1, "table": 0.1}
+LIFT_FLIGHT_STEP = {"none": 0.4, "power": 0.2, "table": 0.2}
+WIND_FLIGHT_STEP = {"constant": 0.4, "table": 0.4, "log": 0.05}
 
 
 def default_flight_step(air: Air) -> float:
-    """The FLIGHT step (s) for this air model: long if its forces are smooth in the state and time."""
-    if air.drag != "quadratic" or air.wind_profile != "constant":
-        return KINKED_FLIGHT_STEP
-    return {"none": SMOOTH_FLIGHT_STEP, "power": POWER_LIFT_FLIGHT_STEP}.get(air.lift, KINKED_FLIGHT_STEP)
+    """The FLIGHT step (s) for this air model: the shortest of its drag law's, lift law's and wind profile's."""
+    return min(DRAG_FLIGHT_STEP[air.drag], LIFT_FLIGHT_STEP[air.lift], WIND_FLIGHT_STEP[air.wind_profile])
 
 
 @lru_cache(maxsize=32)
@@ -263,7 +278,8 @@ def plane_table(planes, n: int) -> np.ndarray:
     return np.ascontiguousarray(array / norm[..., None])
 
 
-def check_parameters(specs: Sequence[ParameterSpec], values: np.ndarray, labels: Sequence[str] | None = None) -> None:
+def check_parameters(specs: Sequence[ParameterSpec], values: np.ndarray, labels: Sequence[str] | None = None,
+                     first: int = 0) -> None:
     """Raise one :class:`ParameterError` line for the first kick whose value leaves its spec's bound.
 
     Parameters
@@ -274,12 +290,14 @@ def check_parameters(specs: Sequence[ParameterSpec], values: np.ndarray, labels:
         (N, len(specs)) per-kick values, or (1, len(specs)) shared by every kick.
     labels : sequence of str, optional
         Names for the messages (default the specs' names).
+    first : int
+        Index of the first row among all kicks (the messages name kicks by it).
     """
     for column, spec in enumerate(specs):
         inside = spec.bound.contains(values[:, column])
         if not np.all(inside):
             row = int(np.argmin(inside))
-            who = "every kick" if values.shape[0] == 1 else f"kick {row}"
+            who = "every kick" if values.shape[0] == 1 else f"kick {first + row}"
             name = spec.name if labels is None else labels[column]
             raise ParameterError(f"{who}: {name} must {spec.bound.describe()}, got {float(values[row, column])!r}")
 
@@ -293,24 +311,58 @@ def _touched_down_at_start(result: BatchResult, landed: np.ndarray, x0: np.ndarr
     """
     if not np.any(landed):
         return
-    result.landing_t[landed] = 0.0
-    result.landing_position[landed] = x0[landed, 0:3]
-    result.count("touchdown")[landed] = 1
-    result.touchdowns[landed] = 1
-    result.final_phase[landed] = Phase.FLIGHT
+    if result.landing_t is not None:
+        result.landing_t[landed] = 0.0
+        result.landing_position[landed] = x0[landed, 0:3]
+    if result.event_counts is not None:
+        result.count("touchdown")[landed] = 1
+        result.touchdowns[landed] = 1
+    if result.final_phase is not None:
+        result.final_phase[landed] = Phase.FLIGHT
     if result.sample_phase is not None:
         result.sample_phase[landed, 0] = Phase.FLIGHT
 
 
+def _result_of(kept: Mapping[str, np.ndarray], status: np.ndarray, kinds: tuple[str, ...],
+               touchdowns: np.ndarray | None, samples: tuple[np.ndarray, np.ndarray] | None) -> BatchResult:
+    """A :class:`BatchResult` of views into the kernel's output arrays (``None`` for those not kept)."""
+    landing, apex, rest = (kept.get(name) for name in ("landing", "apex", "rest"))
+    counts, final = kept.get("events"), kept.get("final")
+    if touchdowns is not None:
+        touchdowns[:] = counts[:, kinds.index("touchdown")]
+    return BatchResult(
+        landing_t=None if landing is None else landing[:, 0],
+        landing_position=None if landing is None else landing[:, 1:4],
+        apex_t=None if apex is None else apex[:, 0], apex_position=None if apex is None else apex[:, 1:4],
+        touchdowns=touchdowns,
+        rest_t=None if rest is None else rest[:, 0], rest_position=None if rest is None else rest[:, 1:4],
+        event_counts=counts, final_t=None if final is None else final[:, 0],
+        final_state=None if final is None else final[:, 1:], final_phase=kept.get("final_phase"),
+        status=status, samples=None if samples is None else samples[0],
+        sample_phase=None if samples is None else samples[1], event_kinds=kinds,
+    )
+
+
+def _outputs(outputs: Sequence[str] | None, has_ground: bool) -> frozenset[str]:
+    """The result groups asked for (:data:`OUTPUTS`; ``rest`` only with a ground), checked."""
+    if outputs is None:
+        chosen = set(OUTPUTS)
+    else:
+        chosen = {outputs} if isinstance(outputs, str) else set(outputs)
+        unknown = sorted(str(name) for name in chosen - set(OUTPUTS))
+        if unknown:
+            raise ParameterError(f"unknown output {unknown[0]!r}; choose from: {', '.join(OUTPUTS)}")
+    return frozenset(chosen if has_ground else chosen - {"rest"})
+
+
 def _as_rows(name: str, value, n: int, unit: str) -> np.ndarray:
+    """(N, 3) numbers, checked; one row is broadcast, not copied."""
     array = np.asarray(value, dtype=float)
-    if array.shape == (3,):
-        array = np.broadcast_to(array, (n, 3))
-    if array.shape != (n, 3):
+    if array.shape != (3,) and array.shape != (n, 3):
         raise ParameterError(f"{name} must be 3 numbers or ({n}, 3) numbers in {unit}, got shape {array.shape}")
     if not np.all(np.isfinite(array)):
         raise ParameterError(f"{name} must be finite numbers")
-    return np.ascontiguousarray(array)
+    return np.broadcast_to(array, (n, 3))
 
 
 class BatchKernel:
@@ -375,6 +427,7 @@ class BatchKernel:
         dt: float | None = None,
         threads: int | None = None,
         planes=None,
+        outputs: Sequence[str] | None = None,
     ) -> BatchResult:
         """Simulate N kicks from their initial states.
 
@@ -395,6 +448,10 @@ class BatchKernel:
         planes : array_like, optional
             (P, 3) or (N, P, 3) vertical planes (n_x, n_z, d) whose first
             crossings to record (:func:`plane_table`).
+        outputs : sequence of str, optional
+            The result groups to keep (:data:`OUTPUTS`; default all): the kernel
+            runs in blocks of :data:`STREAM_BLOCK` kicks and the others live only
+            in one block's buffers.
 
         Returns
         -------
@@ -404,14 +461,28 @@ class BatchKernel:
         n = x0.shape[0]
         if x0.shape != (n, NX) or not np.all(np.isfinite(x0)):
             raise ParameterError(f"initial states must be finite numbers of shape (N, {NX})")
+        p = self._checked_parameters(p, n)
+        phase0 = self.initial_phases(x0, p) if phase0 is None else np.ascontiguousarray(phase0, dtype=np.int32)
+        per_kick = p.shape[0] > 1
+        return self._stream(n, lambda i0, i1: (x0[i0:i1], p[i0:i1] if per_kick else p, phase0[i0:i1]),
+                            self._step_table(p), t_end, dt, threads, planes, outputs)
+
+    def _checked_parameters(self, p: np.ndarray, n: int) -> np.ndarray:
         p = np.ascontiguousarray(p, dtype=float)
         n_p = self.model.p.numel()
         if p.ndim != 2 or p.shape[1] != n_p or p.shape[0] not in (1, n) or not np.all(np.isfinite(p)):
             raise ParameterError(f"parameters must be finite numbers of shape (N, {n_p}) or (1, {n_p})")
         check_parameters(self.model.layout.specs, p)
-        phase0 = self.initial_phases(x0, p) if phase0 is None else np.ascontiguousarray(phase0, dtype=np.int32)
-        landed = phase0 == STOP
-        phase0 = np.where(landed, np.int32(Phase.REST), phase0).astype(np.int32)  # the kernel ends them at once
+        return p
+
+    def _stream(self, n: int, blocks, h_max: np.ndarray, t_end: float | None, dt: float | None,
+                threads: int | None, planes, outputs: Sequence[str] | None) -> BatchResult:
+        """Run N kicks through the kernel in blocks of :data:`STREAM_BLOCK`.
+
+        ``blocks(i0, i1)`` gives kicks i0..i1-1 as (x0, p, phase0) arrays (p of one
+        row for every kick, or one per kick); only the results of ``outputs`` are
+        kept for all N kicks, the others live in one block's buffers.
+        """
         t_end = self.scenario.settings.t_end if t_end is None else float(t_end)
         if not (math.isfinite(t_end) and t_end > 0):
             raise ParameterError(f"t_end must be > 0 s, got {t_end!r}")
@@ -427,45 +498,50 @@ class BatchKernel:
             # more OpenMP threads than this only add stacks and switching (and 10^5 threads crash the runtime)
             raise ParameterError(f"threads must be an integer from 1 to {4 * cores} (4 x the {cores} cores), "
                                  f"got {threads!r}; leave it out to use every core")
-        h_max = self._step_table(p)
-        landing = np.empty((n, 4))
-        apex = np.empty((n, 4))
-        rest = np.empty((n, 4))
+        wanted = _outputs(outputs, self.model.has_ground)
         kinds = self.model.event_kinds
-        counts = np.zeros((n, len(kinds)), dtype=np.int32)
-        final = np.empty((n, NX + 1))
-        final_phase = np.empty(n, dtype=np.int32)
-        status = np.empty(n, dtype=np.int32)
-        samples = np.full((n, n_grid, NX), np.nan) if n_grid else None
-        sample_phase = np.full((n, n_grid), -1, dtype=np.int32) if n_grid else None
         plane_rows = plane_table(planes, n) if planes is not None else np.zeros((n, 0, 3))
         n_planes = plane_rows.shape[1]
+        columns = {"landing": (4, float), "apex": (4, float), "rest": (4, float),
+                   "events": (len(kinds), np.int32), "final": (NX + 1, float), "final_phase": (None, np.int32)}
+        kept, buffers = {}, {}
+        for name, (width, dtype) in columns.items():
+            shape = (width,) if width else ()
+            if (name if name != "final_phase" else "final") in wanted:
+                kept[name] = np.zeros((n, *shape), dtype=dtype)
+            else:
+                buffers[name] = np.zeros((min(n, STREAM_BLOCK), *shape), dtype=dtype)
+        status = np.empty(n, dtype=np.int32)
+        touchdowns = np.zeros(n, dtype=np.int32) if "events" in wanted else None
+        samples = np.full((n, n_grid, NX), np.nan) if n_grid else None
+        sample_phase = np.full((n, n_grid), -1, dtype=np.int32) if n_grid else None
         crossings = np.empty((n, n_planes, 4))
         dbl, i32 = ctypes.c_double, ctypes.c_int
-        self._function(
-            ctypes.c_long(n), _pointer(x0, dbl), _pointer(phase0, i32), _pointer(p, dbl),
-            ctypes.c_long(0 if p.shape[0] == 1 else n_p), _pointer(h_max, dbl), dbl(t_end),
-            dbl(dt if dt is not None else 0.0), i32(n_grid), i32(MAX_EVENTS), i32(threads),
-            _pointer(landing, dbl), _pointer(apex, dbl), _pointer(rest, dbl), _pointer(counts, i32),
-            _pointer(final, dbl), _pointer(final_phase, i32), _pointer(status, i32),
-            _pointer(samples, dbl), _pointer(sample_phase, i32),
-            i32(n_planes), _pointer(plane_rows, dbl), ctypes.c_long(3 * n_planes), _pointer(crossings, dbl),
-        )
-        has_ground = self.model.has_ground
-        result = BatchResult(
-            landing_t=landing[:, 0], landing_position=landing[:, 1:4],
-            apex_t=apex[:, 0], apex_position=apex[:, 1:4],
-            touchdowns=counts[:, kinds.index("touchdown")].copy(),
-            rest_t=rest[:, 0] if has_ground else None, rest_position=rest[:, 1:4] if has_ground else None,
-            event_counts=counts, final_t=final[:, 0], final_state=final[:, 1:], final_phase=final_phase,
-            status=status, sample_t=np.arange(n_grid) * dt if n_grid else None,
-            samples=samples, sample_phase=sample_phase,
-            plane_t=crossings[:, :, 0] if planes is not None else None,
-            plane_position=crossings[:, :, 1:4] if planes is not None else None,
-            event_kinds=kinds,
-        )
-        _touched_down_at_start(result, landed, x0)
-        return result
+        for i0 in range(0, n, STREAM_BLOCK):
+            i1 = min(n, i0 + STREAM_BLOCK)
+            x0, p, phase0 = blocks(i0, i1)
+            landed = phase0 == STOP
+            phase0 = np.where(landed, np.int32(Phase.REST), phase0).astype(np.int32)  # the kernel ends them at once
+            out = {name: (kept[name][i0:i1] if name in kept else buffers[name][:i1 - i0]) for name in columns}
+            rows = slice(i0, i1)
+            self._function(
+                ctypes.c_long(i1 - i0), _pointer(x0, dbl), _pointer(phase0, i32), _pointer(p, dbl),
+                ctypes.c_long(0 if p.shape[0] == 1 else p.shape[1]), _pointer(h_max, dbl), dbl(t_end),
+                dbl(dt if dt is not None else 0.0), i32(n_grid), i32(MAX_EVENTS), i32(threads),
+                _pointer(out["landing"], dbl), _pointer(out["apex"], dbl), _pointer(out["rest"], dbl),
+                _pointer(out["events"], i32), _pointer(out["final"], dbl), _pointer(out["final_phase"], i32),
+                _pointer(status[rows], i32),
+                _pointer(samples[rows] if n_grid else None, dbl), _pointer(sample_phase[rows] if n_grid else None, i32),
+                i32(n_planes), _pointer(plane_rows[rows], dbl), ctypes.c_long(3 * n_planes), _pointer(crossings[rows], dbl),
+            )
+            block = _result_of({name: array for name, array in out.items() if name in kept}, status[rows], kinds,
+                               touchdowns[rows] if touchdowns is not None else None,
+                               None if samples is None else (samples[rows], sample_phase[rows]))
+            _touched_down_at_start(block, landed, x0)
+        result = _result_of(kept, status, kinds, touchdowns, None if samples is None else (samples, sample_phase))
+        return replace(result, sample_t=np.arange(n_grid) * dt if n_grid else None,
+                       plane_t=crossings[:, :, 0] if planes is not None else None,
+                       plane_position=crossings[:, :, 1:4] if planes is not None else None)
 
     def initial_phases(self, x0: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         """(N,) initial phase codes of given states by the model's launch map, mapped over the kicks.
@@ -499,6 +575,7 @@ def simulate_batch(
     steps: StepSizes | None = None,
     threads: int | None = None,
     planes=None,
+    outputs: Sequence[str] | None = None,
 ) -> BatchResult:
     """Simulate N kicks with the compiled kernel.
 
@@ -537,6 +614,11 @@ def simulate_batch(
         (P, 3) or (N, P, 3) vertical planes (n_x, n_z, d), n_x x + n_z z = d
         (m), whose first crossings to record as ``plane_t`` and
         ``plane_position`` (:func:`plane_table`).
+    outputs : sequence of str, optional
+        The result groups to keep (:data:`OUTPUTS`; default all). The kicks are
+        launched and run in blocks of :data:`STREAM_BLOCK`, so memory grows with N
+        only by the inputs and what is kept: ``outputs=("landing",)`` runs 1e7
+        kicks in well under 2 GB.
 
     Returns
     -------
@@ -557,7 +639,16 @@ def simulate_batch(
     kernel = BatchKernel(scenario, steps)
     start = _as_rows("position", kick.position if position is None else position, n, "m")
     omega = _as_rows("spin", kick.spin if spin is None else spin, n, "rad/s")
-    launch = np.column_stack([v0, theta, beta, omega])
-    check_parameters(launch_specs(kick), launch, ("v0", "theta_deg", "beta_deg", "spin[0]", "spin[1]", "spin[2]"))
-    x0, p, phase0 = kernel.model.launch.many(launch, start, kernel.parameter_matrix(n, parameters))
-    return kernel.run(x0, p, phase0, t_end=scenario.settings.t_end, dt=dt, threads=threads, planes=planes)
+    p = kernel.parameter_matrix(n, parameters)
+    specs, labels = launch_specs(kick), ("v0", "theta_deg", "beta_deg", "spin[0]", "spin[1]", "spin[2]")
+
+    def launched(i0: int, i1: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        launch = np.column_stack([v0[i0:i1], theta[i0:i1], beta[i0:i1], omega[i0:i1]])
+        check_parameters(specs, launch, labels, first=i0)
+        try:
+            return kernel.model.launch.many(launch, np.ascontiguousarray(start[i0:i1]), p[i0:i1] if p.shape[0] > 1 else p)
+        except ParameterError as error:  # name the kick by its index among all N
+            raise ParameterError(re.sub(r"^kick (\d+) \(of \d+\)", lambda m: f"kick {i0 + int(m[1])} (of {n})",
+                                        str(error))) from None
+
+    return kernel._stream(n, launched, kernel._step_table(p), scenario.settings.t_end, dt, threads, planes, outputs)
