@@ -2,7 +2,7 @@
 
 Tolerances
 ----------
-* Closed form (paper drag, no ground): the derivative graph integrates at
+* Closed form (paper drag, no ground): the forward-sensitivity pass integrates at
   1e-12, so its derivatives carry errors of that order relative to the
   trajectory's scales; measured 3e-11 relative to each output's largest
   derivative. Checked at 1e-9.
@@ -31,7 +31,7 @@ from soccer_casadi.cli.main import main
 from soccer_casadi.model.components import Phase
 from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.model.params import Air, Ground, Kick, ParameterError, Scenario, Settings
-from soccer_casadi.analysis.sensitivity import InputMap, SensitivityAnalysis, parse_output
+from soccer_casadi.analysis.sensitivity import InputMap, PhaseSensitivity, SensitivityAnalysis, parse_output
 from soccer_casadi.model.symbolic import symbolic_model
 
 PAPER_KICK = Kick(v0=20.0, theta_deg=30.0, beta_deg=30.0)
@@ -154,8 +154,8 @@ def test_bounces_with_friction_match_central_differences():
         ["v0", "theta", "spin_y", "stiffness", "damping", "friction", "mass"],
         ["liftoff[1].t", "liftoff[1].vy", "liftoff[1].wz", "touchdown[2].t", "touchdown[2].x", "plane_x=25.y"],
     )
-    kinds = [s.kind for s in analysis.segments]
-    assert kinds[:5] == ["apex", "touchdown", "liftoff", "apex", "touchdown"]
+    bounces = [s.kind for s in analysis.segments if s.kind in ("apex", "touchdown", "liftoff")]
+    assert bounces[:5] == ["apex", "touchdown", "liftoff", "apex", "touchdown"]
     result = analysis.run()
     assert_scaled_close(result, analysis.central_differences(), tol=3e-5)
 
@@ -190,6 +190,37 @@ def test_rest_point_through_rolling_matches_central_differences():
     assert [s.kind for s in analysis.segments][-2:] == ["rolling", "rest"]
     result = analysis.run()
     assert_scaled_close(result, analysis.central_differences(), tol=3e-5)
+
+
+@pytest.mark.slow
+def test_jacobian_to_rest_does_not_depend_on_the_nominal_simulations_tolerance():
+    """The pass integrates at its own tolerance; the nominal simulation only fixes the path and its durations.
+
+    Simulated at 1e-10 and at 1e-12, the event times of the kick drift apart along the path (3e-8 s by the
+    rest); the two Jacobians agree to 6e-8 scaled and the values to 4e-12 relative (measured). Carrying the
+    state's derivatives over each Newton step without the motion of the event (f' delta dT) moved them by 3e-6.
+    """
+    results = []
+    for tolerance in (1e-10, 1e-12):
+        settings = Settings(t_end=30.0, dt=1.0, rtol=tolerance, atol=tolerance)
+        results.append(SensitivityAnalysis(Scenario(air=Air(drag="paper"), ground=grass(), kick=PAPER_KICK, settings=settings)).run())
+    coarse, fine = results
+    assert coarse.outputs == fine.outputs and coarse.outputs[-1] == "rest.range"
+    assert coarse.values == pytest.approx(fine.values, rel=1e-10, abs=1e-10)
+    assert_scaled_close(coarse, fine.jacobian, tol=5e-7)
+
+
+def test_phase_sensitivity_integrators_are_built_once_per_structure():
+    model = HybridModel(Scenario(ground=grass()))
+    flight = PhaseSensitivity.of(model, model.phases[Phase.FLIGHT], 1e-12, 3)
+    again = HybridModel(Scenario(ground=grass()))
+    assert PhaseSensitivity.of(again, again.phases[Phase.FLIGHT], 1e-12, 3) is flight
+    assert PhaseSensitivity.of(model, model.phases[Phase.FLIGHT], 1e-12, 4) is not flight
+    assert PhaseSensitivity.of(model, model.phases[Phase.CONTACT], 1e-12, 3) is not flight
+    faster = HybridModel(Scenario(ground=grass(), kick=Kick(v0=30.0)))  # other values, same equations
+    assert PhaseSensitivity.of(faster, faster.phases[Phase.FLIGHT], 1e-12, 3) is flight
+    paper = HybridModel(Scenario(ground=grass(), air=Air(drag="paper")))  # other equations
+    assert PhaseSensitivity.of(paper, paper.phases[Phase.FLIGHT], 1e-12, 3) is not flight
 
 
 # -- the symbolic model and the input map -------------------------------------------------

@@ -4,18 +4,42 @@ How it works
 ------------
 1. The kick is simulated once with the exact-event :class:`~soccer_casadi.simulation.simulator.Simulator`;
    this fixes the phase sequence and the event times T_k*.
-2. The same hybrid trajectory is rebuilt as a CasADi MX graph: one time-scaled
-   integrator call per phase segment (``cvodes``/``idas``, which give forward
-   sensitivities), the reset map at each event. Each event time enters as one
-   Newton step at the converged root,
+2. One forward-sensitivity pass follows that path, one integrator call per
+   phase segment: CVODES (Adams) on the phase's ODE, its algebraic unknowns
+   eliminated (ROLL's normal force too: the DAE is index 1, so the two have one
+   flow), integrates the state and its derivatives in every parameter direction
+   together (CasADi's forward-sensitivity integrator with n directions, built
+   once per phase structure, tolerance and n, and kept for later analyses). A
+   segment starts from the pass's own state after the previous event and runs
+   for the simulator's duration of it, T_k* - T_(k-1)*. No event is located again.
+3. At each event the saltation, from the guard's value g, rate gdot (dg/dt along
+   the flow) and gradient and the phase's right-hand side f with its Jacobian,
+   all at the segment's integrated end point. The two integrations differ by
+   about their tolerances, so the root on this one lies delta = -g/gdot past
+   that end (on grass at the simulator's 1e-10: median 2e-10 s, at most 9e-9 s
+   over a 9 s roll); with dx, dp the derivatives of the state and the parameters,
 
-       T_k = T_k* - g(x(T_k*)) / gdot(x(T_k*)),
+       dT = -(g_x dx + g_p dp) / gdot,
+       dx_event = dx + f dT + (f_t dT + f_x (dx + f dT) + f_p dp) delta,
 
-   which has the same value as T_k* and whose derivative is exactly the
-   implicit-function-theorem event-time sensitivity dT/dp = -(dg/dp)/gdot.
-   The state at the event is x(T_k*) + f(x(T_k*)) (T_k - T_k*): the same value,
-   and the derivative dx/dp + f dT/dp of the state at a moving event.
-3. ``casadi.jacobian`` of the outputs with respect to the input symbols.
+   the implicit-function-theorem event-time sensitivity, the state at a moving
+   event, and the state's derivatives carried the delta on to the root (the
+   last term, first order in delta; 5e-8 scaled on the grass Jacobian, where
+   re-integrating to the root by Newton's method agrees with this to 7e-8). The
+   reset's Jacobian gives the derivatives after the event:
+   dx+ = R_t dT + R_x dx_event + R_p dp. The guards and resets are the model's
+   own Functions, so any phase and event of the automaton is handled alike.
+
+   Why segment durations and not the simulator's event times: the pass's values
+   stay at its own tolerance (1e-12) and the simulator's (1e-10) drift from them
+   along the path, by 3e-8 s at the rest on grass. With durations delta is each
+   segment's own difference, and the first-order carry of step 3 stays well
+   inside its range (integrating to the simulator's times instead moved the
+   grass Jacobian by 3e-7 scaled). Restarting each segment from the simulator's
+   states would keep delta small too, but leave the outputs' values at the
+   simulator's accuracy (1.2e-10 relative off the paper model's closed form).
+4. Outputs are read at the events; a plane crossing is an event of the guard
+   x_axis - level.
 
 The derivatives hold for the nominal phase sequence: a parameter change large
 enough to add or remove a bounce is outside a Jacobian's reach.
@@ -45,18 +69,20 @@ from __future__ import annotations
 
 import math
 import re
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Sequence
 
 import casadi as ca
 import numpy as np
 
+from soccer_casadi.errors import SimulationError
 from soccer_casadi.model.automaton import EVENT_TIME_TOLERANCE
 from soccer_casadi.model.components import STOP, Phase
-from soccer_casadi.model.hybrid import NX, STATE_NAMES, HybridModel
+from soccer_casadi.model.hybrid import NX, STATE_NAMES, HybridModel, PhaseModel
 from soccer_casadi.model.launch import KICK_FORCE_PARAMETERS
 from soccer_casadi.model.params import ParameterError, Scenario
-from soccer_casadi.simulation.simulator import Simulator, phase_stepper
+from soccer_casadi.simulation.simulator import Simulator
 from soccer_casadi.simulation.trajectory import Trajectory
 
 #: Parameters of the launch (initial state), with their units.
@@ -74,10 +100,8 @@ FIELD_UNITS = {"t": "s", "range": "m", "distance": "m"}
 FIELD_UNITS.update({name: ("m" if i < 3 else "m/s" if i < 6 else "rad/s") for i, name in enumerate(STATE_NAMES)})
 EVENT_ALIASES = {"apex": ("apex", 1), "landing": ("touchdown", 1), "rest": ("rest", 1)}
 
-#: Newton refinement of the expansion points: the last step taken without a new
-#: integration (s), and the iteration cap.
-_NEWTON_LAST_STEP = 1e-10
-_NEWTON_ITERATIONS = 8
+#: Phase sensitivity integrators kept in this process (the most recently used ones).
+_SENSITIVITY_CACHE_SIZE = 32
 
 _INDEXED = re.compile(r"^([a-z_]+)(?:\[(\d+)\])?$")
 _PLANE = re.compile(r"^plane_([xz])=(.+)$")
@@ -103,6 +127,8 @@ class InputMap:
         Nominal values in those units.
     function : casadi.Function
         ``u -> (x0, p)``: initial state (SI) and model parameter vector (SI).
+    jacobian : casadi.Function
+        ``u -> (x0, p, dx0/du, dp/du)``: the same and its Jacobians (SI per unit of u).
     """
 
     def __init__(self, model: HybridModel, names: Sequence[str] | None = None) -> None:
@@ -125,6 +151,9 @@ class InputMap:
         u = ca.MX.sym("u", len(chosen))
         x0, p = self._map(u)
         self.function = ca.Function("inputs_to_model", [u], [x0, p], ["u"], ["x0", "p"])
+        self.jacobian = ca.Function(
+            "inputs_jacobian", [u], [x0, p, ca.jacobian(x0, u), ca.jacobian(p, u)], ["u"], ["x0", "p", "dx0_du", "dp_du"]
+        )
 
     # -- catalogue -----------------------------------------------------------
     def available_names(self) -> dict[str, tuple[float, str]]:
@@ -410,8 +439,8 @@ class SensitivityAnalysis:
     outputs : sequence of str, optional
         What to differentiate (module docstring); default :func:`default_outputs`.
     tolerance : float
-        Relative and absolute tolerance of the integrators in the derivative
-        graph. Tighter than the simulation's on purpose: through a skid the
+        Relative and absolute tolerance of the forward-sensitivity integrators.
+        Tighter than the simulation's on purpose: through a skid the
         regularised Coulomb friction is stiff, and at 1e-10 the forward
         sensitivities there were off by ~1e-4 (relative) while at 1e-12 they
         agree with central differences to ~3e-6 (``tests/test_sensitivity.py``).
@@ -438,9 +467,10 @@ class SensitivityAnalysis:
         self.model = HybridModel(scenario)
         self.inputs = InputMap(self.model, parameters)
         self.simulator = Simulator(self.model, rtol=settings.rtol, atol=settings.atol)
-        self._advance = {
-            phase: segment_integrator(self.model, phase, tolerance, tolerance)
-            for phase in self.model.phases
+        self.tolerance = tolerance
+        self._flows = {
+            phase: PhaseSensitivity.of(self.model, pm, tolerance, len(self.inputs.names))
+            for phase, pm in self.model.phases.items()
             if phase != Phase.REST
         }
         x0, p = self.inputs.model_inputs(self.inputs.nominal)
@@ -514,14 +544,14 @@ class SensitivityAnalysis:
         i = int(sign_change[0])
         t0, x0 = float(trajectory.t[i]), trajectory.state[i]
         p = np.asarray([trajectory.parameters[n] for n in self.model.layout.names])
-        advance = self._advance[Phase(int(trajectory.phase[i]))]
+        flow = self._flows[Phase(int(trajectory.phase[i]))]
 
         def offset_at(tau: float) -> tuple[float, float]:
-            x = _advance_numeric(advance, x0, p, t0, tau)
+            x = flow.advance(x0, p, t0, tau)
             return x[axis] - request.level, x[3 + axis]
 
         tau = _bracketed_root(offset_at, 0.0, float(trajectory.t[i + 1]) - t0)
-        return t0 + tau, _advance_numeric(advance, x0, p, t0, tau)
+        return t0 + tau, flow.advance(x0, p, t0, tau)
 
     def _segment_at(self, t: float) -> int:
         """Index of the nominal segment that contains time ``t``."""
@@ -558,108 +588,80 @@ class SensitivityAnalysis:
             values.append(_field(request.field, t, x, self._start))
         return np.array(values)
 
-    # -- the symbolic graph ------------------------------------------------------
-    def _expansion_points(self) -> tuple[list[float], dict[str, float]]:
-        """Event and plane-crossing times re-located on the graph's own integration.
-
-        The graph integrates each segment in one call, so its states differ from
-        the simulator's step-by-step ones by about the integrator tolerance; the
-        event times are therefore refined by Newton's method on that same
-        integration. Expanding at the simulator's times instead leaves a residual
-        |T - T*| ~ 1e-9 s whose product with the stiff contact Jacobian
-        (k/m ~ 6e4 s^-2) spoils dx/dp at the 1e-4 level.
-        """
-        model, p = self.model, self._p_nominal
-        x, _ = self.inputs.model_inputs(self.inputs.nominal)
-        T = self.segments[0].start if self.segments else 0.0
-        ends: list[float] = []
-        planes: dict[str, float] = {}
-        for k, seg in enumerate(self.segments):
-            advance = self._advance[seg.phase]
-            pm = model.phases[seg.phase]
-            for request in self.requests:
-                if request.kind == "plane" and self._plane_segments[request.name][0] == k:
-                    axis = "xyz".index(request.axis)
-
-                    def offset(t: float, xs: np.ndarray, axis=axis, level=request.level):
-                        return xs[axis] - level, xs[3 + axis]
-
-                    guess = self._plane_segments[request.name][1]
-                    planes[request.name] = _newton_time(advance, pm.rhs, offset, x, p, T, guess)[0]
-            if seg.guard is None:
-                break
-            guard = pm.guards[seg.guard]
-
-            def guard_at(t: float, xs: np.ndarray, guard=guard):
-                return float(guard.value(t, xs, p)), float(guard.rate(t, xs, p))
-
-            if seg.end == seg.start:
-                t_event, x_event = T, x
-            else:
-                t_event, x_event = _newton_time(advance, pm.rhs, guard_at, x, p, T, seg.end)
-            ends.append(t_event)
-            if seg.after is None:
-                break
-            x = np.asarray(guard.reset(t_event, x_event, p)[0], float).reshape(-1)
-            T = t_event
-        return ends, planes
-
-    def _graph(self, u: ca.MX) -> ca.MX:
-        model = self.model
-        x0, p = self.inputs.function(u)
-        ends, plane_times = self._expansion_points()
-        events: list[tuple[ca.MX, ca.MX]] = []
-        planes: dict[str, tuple[ca.MX, ca.MX]] = {}
-        T: ca.MX = ca.MX(self.segments[0].start if self.segments else 0.0)
-        x = x0
-        for k, seg in enumerate(self.segments):
-            pm = model.phases[seg.phase]
-            for request in self.requests:
-                if request.kind == "plane" and self._plane_segments[request.name][0] == k:
-                    axis = "xyz".index(request.axis)
-                    t_star = plane_times[request.name]
-                    x_star = self._advance[seg.phase](x, p, T, t_star - T)
-                    t_c = t_star - (x_star[axis] - request.level) / x_star[3 + axis]
-                    planes[request.name] = (t_c, x_star + pm.rhs(t_star, x_star, p) * (t_c - t_star))
-            if seg.guard is None:
-                break
-            guard = pm.guards[seg.guard]
-            if seg.end == seg.start:
-                t_event, x_event = T, x
-            else:
-                t_star = ends[k]
-                x_star = self._advance[seg.phase](x, p, T, t_star - T)
-                g = guard.value(t_star, x_star, p)
-                rate = guard.rate(t_star, x_star, p)
-                t_event = t_star - g / rate
-                x_event = x_star + pm.rhs(t_star, x_star, p) * (t_event - t_star)
-            events.append((t_event, x_event))
-            if seg.after is None:
-                break
-            T, x = t_event, guard.reset(t_event, x_event, p)[0]
-        outputs = []
+    # -- the forward-sensitivity pass -------------------------------------------
+    def _last_segment(self) -> int:
+        """Index of the last segment an output needs."""
+        last = 0
         for request in self.requests:
             if request.kind == "plane":
-                t, xs = planes[request.name]
+                last = max(last, self._plane_segments[request.name][0])
             else:
-                t, xs = events[self._event_occurrence(request.kind, request.occurrence)]
-            outputs.append(_field(request.field, t, xs, self._start))
-        return ca.vertcat(*outputs)
+                last = max(last, self._event_occurrence(request.kind, request.occurrence))
+        return last
+
+    def _pass(self) -> tuple[list[_Point], dict[str, _Point]]:
+        """Events and plane crossings of the nominal path with their derivatives in every direction.
+
+        Returns the point of each segment's closing event (before its reset) and
+        of each requested plane crossing.
+        """
+        names = self.inputs.names
+        x0, p, dx0, dp = (np.asarray(v, float) for v in self.inputs.jacobian(self.inputs.nominal))
+        x0, p = x0.reshape(-1), p.reshape(-1)
+        dx0, dp = dx0.reshape(NX, len(names)), dp.reshape(p.size, len(names))
+        start = _Point(self.segments[0].start if self.segments else 0.0, x0, np.zeros(len(names)), dx0)
+        events: list[_Point] = []
+        planes: dict[str, _Point] = {}
+        for k, seg in enumerate(self.segments[: self._last_segment() + 1]):
+            flow = self._flows[seg.phase]
+            for request in self.requests:
+                if request.kind == "plane" and self._plane_segments[request.name][0] == k:
+                    axis = "xyz".index(request.axis)
+                    gradient = np.zeros(1 + NX + p.size)
+                    gradient[1 + axis] = 1.0
+
+                    def crossing(t: float, x: np.ndarray, axis=axis, level=request.level, gradient=gradient):
+                        return x[axis] - level, x[3 + axis], gradient
+
+                    t_cross = start.t + (self._plane_segments[request.name][1] - seg.start)
+                    planes[request.name] = flow.root(start, t_cross, crossing, p, dp)
+            if seg.guard is None:
+                break
+            if seg.end == seg.start:
+                event = start  # fired at once when the phase began
+            else:
+                event = flow.root(start, start.t + (seg.end - seg.start), flow.condition(seg.guard, p), p, dp)
+            events.append(event)
+            if seg.after is None:
+                break
+            start = flow.reset(seg.guard, event, p, dp)
+        return events, planes
 
     def run(self) -> SensitivityResult:
-        """Evaluate the outputs and their Jacobian at the nominal parameters."""
-        u = ca.MX.sym("u", len(self.inputs.names))
-        y = self._graph(u)
-        function = ca.Function("sensitivity", [u], [y, _jacobian(y, u)], ["u"], ["y", "dy_du"])
-        values, jacobian = function(self.inputs.nominal)
+        """Evaluate the outputs and their Jacobian at the nominal parameters.
+
+        Raises
+        ------
+        SimulationError
+            If a forward-sensitivity integration fails.
+        """
+        events, planes = self._pass()
+        values, rows = [], []
+        for request in self.requests:
+            if request.kind == "plane":
+                point = planes[request.name]
+            else:
+                point = events[self._event_occurrence(request.kind, request.occurrence)]
+            values.append(_field(request.field, point.t, point.x, self._start))
+            rows.append(_field_derivative(request.field, point, self._start))
         return SensitivityResult(
             outputs=tuple(r.name for r in self.requests),
             output_units=tuple(r.unit for r in self.requests),
-            values=np.asarray(values, float).reshape(-1),
+            values=np.array(values, dtype=float),
             parameters=self.inputs.names,
             parameter_units=self.inputs.units,
             parameter_values=self.inputs.nominal.copy(),
-            jacobian=np.asarray(jacobian, float).reshape(len(self.requests), len(self.inputs.names)),
+            jacobian=np.array(rows, dtype=float).reshape(len(self.requests), len(self.inputs.names)),
             trajectory=self.trajectory,
         )
 
@@ -690,64 +692,189 @@ class SensitivityAnalysis:
         return np.column_stack(columns)
 
 
-def _jacobian(y: ca.MX, u: ca.MX) -> ca.MX:
-    """dy/du in forward mode: one forward-sensitivity sweep per parameter.
+@dataclass(frozen=True)
+class _Point:
+    """A point of the forward-sensitivity pass and its derivatives in the n parameter directions.
 
-    Not ``casadi.jacobian``, which may pick reverse mode (adjoints) when there
-    are fewer outputs than parameters: with CasADi's default ``quad_err_con =
-    False`` the adjoint quadratures of CVODES are not error-controlled, and
-    through the kick phase they were measured 48 % wrong (d x / d P: 1.72e-4
-    instead of kd^2 / 2m = 1.16e-4); with ``quad_err_con`` they are right and
-    reverse mode was 6x faster on grass (13 outputs x 20 parameters), but the
-    integrators are the simulator's, built without that option.
+    Attributes
+    ----------
+    t : float
+        Time (s).
+    x : numpy.ndarray
+        State (NX,).
+    dt : numpy.ndarray
+        dt/du (n,).
+    dx : numpy.ndarray
+        dx/du (NX, n).
     """
-    return ca.jtimes(y, u, ca.DM.eye(u.numel()))
+
+    t: float
+    x: np.ndarray
+    dt: np.ndarray
+    dx: np.ndarray
 
 
-def segment_integrator(model: HybridModel, phase: Phase, rtol: float, atol: float) -> ca.Function:
-    """``(x, p, t0, h) -> x(t0 + h)`` in one phase: the simulator's time-scaled integrator.
+class PhaseSensitivity:
+    """One phase's flow with its forward sensitivities in n directions, and its saltation at events.
 
-    Differentiable (CVODES/IDAS forward sensitivities), so it can sit in an MX graph.
+    Built once per phase structure (its ODE, guards and resets), tolerance and
+    n, by :meth:`of`, and shared by every analysis of that structure.
+
+    Parameters
+    ----------
+    model : HybridModel
+    pm : PhaseModel
+    tolerance : float
+        Relative and absolute tolerance of CVODES.
+    directions : int
+        Number of directions (parameters) differentiated at once.
+
+    Notes
+    -----
+    The phase's ODE is CVODES's with the algebraic unknowns eliminated
+    (``pm.rhs``), time-scaled to [0, 1] as the simulator's integrators are.
+    One call of CasADi's forward-sensitivity integrator (the single
+    dependency of ``integrator.forward(n)``) integrates the state and its n
+    directional derivatives together, error-controlled together. Its Newton
+    iterations use the phase's own Jacobian for every direction
+    (``second_order_correction`` off): measured 1.7x faster than the exact
+    augmented Jacobian on grass to rest, the Jacobian the same to 1e-8 scaled.
+    ROLL's ODE with its normal force eliminated has the flow of the
+    simulator's index-1 DAE; with 20 directions CVODES took 0.013 s over the
+    grass roll, IDAS on the DAE 0.22 s (and failed to converge with the
+    correction off).
     """
-    advance = phase_stepper(model, model.phases[phase], rtol, atol).advance_function
-    X, P, T0, H = (ca.MX.sym(n, advance.size1_in(i)) for i, n in enumerate(("x", "p", "t0", "h")))
-    return ca.Function(f"segment_{phase.name.lower()}", [X, P, T0, H], [advance(X, P, T0, H)[0]])
+
+    _cache: OrderedDict = OrderedDict()
+
+    def __init__(self, model: HybridModel, pm: PhaseModel, tolerance: float, directions: int) -> None:
+        t, x, p = model.t, model.x, model.p
+        tau, t0, h = ca.SX.sym("tau"), ca.SX.sym("t0"), ca.SX.sym("h")
+        xdot = pm.rhs(t, x, p)
+        ode = ca.substitute(xdot, t, t0 + tau * h) * h
+        name = pm.phase.name.lower()
+        options = {
+            "abstol": tolerance, "reltol": tolerance, "max_num_steps": 200_000, "linear_multistep_method": "adams",
+            "second_order_correction": False, "disable_internal_warnings": True, "show_eval_warnings": False,
+        }
+        dae = {"t": tau, "x": x, "p": ca.vertcat(p, t0, h), "ode": ode}
+        self.phase = pm.phase
+        self._flow = ca.integrator(f"flow_{name}", "cvodes", dae, 0.0, 1.0, options)
+        forward = self._flow.forward(directions)
+        (inner,) = forward.get_function()
+        self._sweep = forward.get_function(inner)
+        if self._sweep.size_in("x0") != (NX, directions + 1):
+            raise SimulationError(f"casadi's forward-sensitivity integrator of {name} has an unexpected signature")
+        txp = ca.vertcat(t, x, p)
+        self._rhs = ca.Function(f"rhs_jacobian_{name}", [t, x, p], [xdot, ca.jacobian(xdot, txp)])
+        self._conditions = []
+        self._resets = []
+        for j, guard in enumerate(pm.guards):
+            g = guard.value(t, x, p)
+            self._conditions.append(
+                ca.Function(f"guard_{name}_{j}", [t, x, p], [g, guard.rate(t, x, p), ca.jacobian(g, txp)])
+            )
+            x_plus = guard.reset(t, x, p)[0]
+            self._resets.append(ca.Function(f"reset_{name}_{j}", [t, x, p], [x_plus, ca.jacobian(x_plus, txp)]))
+
+    @classmethod
+    def of(cls, model: HybridModel, pm: PhaseModel, tolerance: float, directions: int) -> PhaseSensitivity:
+        """The shared instance for this phase structure, tolerance and number of directions."""
+        t, x, p = model.t, model.x, model.p
+        structure = ca.Function(
+            "structure", [t, x, p],
+            [pm.rhs(t, x, p), *(e for g in pm.guards for e in (g.value(t, x, p), g.rate(t, x, p), g.reset(t, x, p)[0]))],
+        )
+        key = (pm.phase, structure.serialize(), tolerance, directions)
+        found = cls._cache.get(key)
+        if found is None:
+            found = cls._cache[key] = cls(model, pm, tolerance, directions)
+            while len(cls._cache) > _SENSITIVITY_CACHE_SIZE:
+                cls._cache.popitem(last=False)
+        cls._cache.move_to_end(key)
+        return found
+
+    def advance(self, x: np.ndarray, p: np.ndarray, t0: float, h: float) -> np.ndarray:
+        """State (NX,) h seconds after (t0, x), without derivatives."""
+        if h == 0.0:
+            return np.asarray(x, float)
+        try:
+            xf = self._flow(x0=x, p=np.concatenate([p, [t0, h]]))["xf"]
+        except RuntimeError as failure:
+            raise SimulationError(f"the {self.phase.name.lower()} integrator failed at t = {t0:.6g} s") from failure
+        return np.asarray(xf, float).reshape(-1)
+
+    def sweep(self, start: _Point, p: np.ndarray, dp: np.ndarray, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+        """State at ``t_end`` (s) from ``start`` and its derivatives (NX, n), ``t_end`` held fixed."""
+        h = t_end - start.t
+        x0 = np.column_stack([start.x, start.dx])
+        seeds = np.vstack([dp, start.dt, -start.dt])  # d t0 = dt, d h = -dt: the end does not move
+        parameters = np.column_stack([np.concatenate([p, [start.t, h]]), seeds])
+        try:
+            xf = np.asarray(self._sweep(x0=x0, p=parameters)["xf"], float)
+        except RuntimeError as failure:
+            raise SimulationError(
+                f"the {self.phase.name.lower()} sensitivity integrator failed at t = {start.t:.6g} s"
+            ) from failure
+        return xf[:, 0], xf[:, 1:]
+
+    def condition(self, j: int, p: np.ndarray):
+        """Guard j as ``(t, x) -> (g, dg/dt, d g / d(t, x, p))``, for :meth:`root`."""
+        function = self._conditions[j]
+
+        def evaluate(t: float, x: np.ndarray) -> tuple[float, float, np.ndarray]:
+            g, rate, gradient = function(t, x, p)
+            return float(g), float(rate), np.asarray(gradient.full(), float).reshape(-1)
+
+        return evaluate
+
+    def root(self, start: _Point, t_star: float, condition, p: np.ndarray, dp: np.ndarray) -> _Point:
+        """The root near ``t_star`` (s) of ``condition`` on the integration from ``start``, with its derivatives.
+
+        One integration to ``t_star``, then one Newton step delta = -g/gdot (the
+        root of this integration lies within its tolerance of ``t_star``) and
+        the saltation of the module docstring.
+        """
+        x, dx = self.sweep(start, p, dp, t_star) if t_star != start.t else (start.x, start.dx)
+        value, rate, gradient = condition(t_star, x)
+        if rate == 0.0:
+            raise SimulationError(f"a guard of {self.phase.name.lower()} is tangent at t = {t_star:.6g} s: no derivative")
+        f, jacobian = (np.asarray(v.full(), float) for v in self._rhs(t_star, x, p))
+        f = f.reshape(-1)
+        delta = -value / rate
+        dt = -(gradient[1 : 1 + NX] @ dx + gradient[1 + NX :] @ dp) / rate
+        dx_event = dx + np.outer(f, dt)
+        # d/du of f at the moving event, which carries dx_event the delta on to the root
+        df = np.outer(jacobian[:, 0], dt) + jacobian[:, 1 : 1 + NX] @ dx_event + jacobian[:, 1 + NX :] @ dp
+        return _Point(t_star + delta, x + f * delta, dt, dx_event + df * delta)
+
+    def reset(self, j: int, event: _Point, p: np.ndarray, dp: np.ndarray) -> _Point:
+        """The point after guard j's reset at ``event``, with its derivatives."""
+        x_plus, jacobian = (np.asarray(v.full(), float) for v in self._resets[j](event.t, event.x, p))
+        dx = np.outer(jacobian[:, 0], event.dt) + jacobian[:, 1 : 1 + NX] @ event.dx + jacobian[:, 1 + NX :] @ dp
+        return _Point(event.t, x_plus.reshape(-1), event.dt, dx)
 
 
-def _advance_numeric(advance: ca.Function, x: np.ndarray, p: np.ndarray, t0: float, h: float) -> np.ndarray:
-    return np.asarray(advance(x, p, t0, h), float).reshape(-1) if h != 0.0 else np.asarray(x, float)
-
-
-def _newton_time(advance: ca.Function, rhs: ca.Function, condition, x: np.ndarray, p: np.ndarray, t0: float, guess: float):
-    """Root near ``guess`` of ``condition(t, x(t)) -> (value, rate)`` along one segment, by Newton.
-
-    Returns the root and the state there. The last Newton step (at most
-    :data:`_NEWTON_LAST_STEP`) is taken without integrating again: the next
-    correction would be ~|g''/g'| step^2 < 1e-17 s for the guards of this model,
-    and the state is moved along f by the step (error |x''| step^2 / 2 < 1e-15).
-    """
-    t = guess
-    for _ in range(_NEWTON_ITERATIONS):
-        xt = _advance_numeric(advance, x, p, t0, t - t0)
-        value, rate = condition(t, xt)
-        step = -value / rate if rate != 0 else 0.0
-        if abs(step) <= _NEWTON_LAST_STEP:
-            return t + step, xt + np.asarray(rhs(t, xt, p), float).reshape(-1) * step
-        t += step
-    raise ParameterError(
-        f"event time did not converge near t = {guess:.6g} s on the derivative graph's integration; "
-        "try a tighter --tolerance"
-    )
-
-
-def _field(field: str, t, x, start: np.ndarray):
-    """One output field from an event time and state (numbers or MX)."""
+def _field(field: str, t: float, x: np.ndarray, start: np.ndarray) -> float:
+    """One output field from an event time (s) and state."""
     if field == "t":
         return t
     if field == "range":
-        dx, dz = x[0] - start[0], x[2] - start[2]
-        return ca.sqrt(dx * dx + dz * dz) if isinstance(x, ca.MX) else math.hypot(dx, dz)
+        return math.hypot(x[0] - start[0], x[2] - start[2])
     return x[STATE_NAMES.index(field)]
+
+
+def _field_derivative(field: str, point: _Point, start: np.ndarray) -> np.ndarray:
+    """d field / du (n,) at a point of the forward-sensitivity pass; the kick spot ``start`` is fixed."""
+    if field == "t":
+        return point.dt
+    if field == "range":
+        dx, dz = point.x[0] - start[0], point.x[2] - start[2]
+        distance = math.hypot(dx, dz)
+        if distance == 0.0:
+            return np.full(point.dt.shape, math.nan)  # the range has no derivative on the kick spot
+        return (dx * point.dx[0] + dz * point.dx[2]) / distance
+    return point.dx[STATE_NAMES.index(field)]
 
 
 def _bracketed_root(function, a: float, b: float, tolerance: float = 1e-13) -> float:

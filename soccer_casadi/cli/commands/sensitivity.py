@@ -40,7 +40,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--sigma", metavar="NAME=S,...", help="standard deviations (units as the CLI takes them), e.g. v0=0.5,theta=1,beta=1: adds the linearised covariance of the landing point")
     what.add_argument("--dispersion-of", metavar="EVENT", default="landing", help="whose point the --sigma covariance is of: landing (default), rest, touchdown[2], ...")
     what.add_argument("--check", action="store_true", help="also compute central differences of re-simulations and report the largest difference")
-    what.add_argument("--tolerance", type=float, default=1e-12, help="integrator tolerance of the derivative graph (default 1e-12)")
+    what.add_argument("--tolerance", type=float, default=1e-12, help="tolerance of the forward-sensitivity integrators (default 1e-12)")
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help='print {"outputs", "parameters", "jacobian", ...} as JSON')
     out.add_argument("--plot", metavar="FILE.png", help=f"figure of the elasticities (default without --json: {DEFAULT_PLOT})")
