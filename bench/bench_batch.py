@@ -1,20 +1,26 @@
 """Throughput of the compiled batch kernel against SciPy and NumPy baselines, in one run.
 
 Kick to first touchdown with quadratic drag and no lift (the issue-6 benchmark),
-then the full bounce-and-roll on turf. Prints kicks per second of wall-clock
-time and kicks per CPU second (process time, all threads), and ratios. On a
-machine shared with other work the wall-clock rates are noisy and low; the
-CPU-second rates and the ratios are the result, and "per CPU second x cores"
-is what the machine would do alone.
+the same kicks with the default physics (C_L(S) Magnus table, spin decay) and
+with the full physics (drag crisis, Magnus table, spin decay, random spin up to
+40 rad/s per axis), then the full bounce-and-roll on turf, and the peak memory of
+a child process that runs ``--memory`` kicks keeping only their landings. Prints
+kicks per second of wall-clock time and kicks per CPU second (process time, all
+threads), and ratios. On a machine shared with other work the wall-clock rates
+are noisy and low; the CPU-second rates and the ratios are the result, and "per
+CPU second x cores" is what the machine would do alone.
 
-    python3 bench/bench_batch.py [--kicks 1000000] [--threads 2]
+    python3 bench/bench_batch.py [--kicks 1000000] [--threads 2] [--memory 10000000]
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import math
 import os
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -25,6 +31,14 @@ from soccer_casadi.model.config import load_ground
 from soccer_casadi.model.params import Air, Ball, Scenario, STANDARD_GRAVITY
 
 AIR = Air(lift="none", spin_decay=0.0)
+#: The physics cases timed to first touchdown: (label, air, random spin).
+PHYSICS = (
+    ("quadratic drag, no lift", AIR, False),
+    ("default physics (C_L(S) table, spin decay)", Air(), False),
+    ("drag crisis + C_L(S) table + spin decay + random spin", Air(drag="crisis"), True),
+)
+#: Largest random spin per axis (rad/s) of the full-physics case.
+SPIN = 40.0
 BALL = Ball()
 K = AIR.density * AIR.cd * math.pi * BALL.diameter**2 / 8  # Eq. 2.6 (kg/m)
 K_OVER_M = K / BALL.mass
@@ -78,6 +92,29 @@ def numpy_baseline(v0, theta, beta, h: float = 1e-3) -> np.ndarray:
     return t_land
 
 
+MEMORY_CHILD = """
+import resource, sys, time
+import numpy as np
+from soccer_casadi.batch.kernel import simulate_batch
+n = int(sys.argv[1])
+rng = np.random.default_rng(1)
+v0, theta, beta = rng.uniform(5, 35, n), rng.uniform(5, 60, n), rng.uniform(-30, 30, n)
+simulate_batch(v0[:10], theta[:10], beta[:10])
+start = time.perf_counter()
+result = simulate_batch(v0, theta, beta, outputs=("landing",))
+wall = time.perf_counter() - start
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+print(peak, wall, int(np.sum(np.isfinite(result.landing_t))))
+"""
+
+
+def memory_peak(n: int) -> tuple[int, float, int]:
+    """(peak RSS in bytes, wall s, kicks landed) of a child process running simulate_batch on n kicks."""
+    done = subprocess.run([sys.executable, "-c", MEMORY_CHILD, str(n)], capture_output=True, text=True, check=True)
+    peak, wall, landed = done.stdout.split()
+    return int(peak), float(wall), int(landed)
+
+
 def timed(function, *args, **kwargs):
     """(value, wall-clock seconds, CPU seconds of this process)."""
     start, cpu = time.perf_counter(), time.process_time()
@@ -90,6 +127,8 @@ def main() -> None:
     parser.add_argument("--kicks", type=int, default=1_000_000, help="kicks for the compiled kernel")
     parser.add_argument("--threads", type=int, default=None, help="OpenMP threads (default: all cores)")
     parser.add_argument("--repeat", type=int, default=3, help="kernel runs; the best is reported")
+    parser.add_argument("--memory", type=int, default=10_000_000,
+                        help="kicks of the peak-memory child process (0: skip it)")
     args = parser.parse_args()
 
     v0, theta, beta = kicks(args.kicks)
@@ -122,6 +161,32 @@ def main() -> None:
               f"kernel/numpy {rate['kernel'] / rate['numpy']:8,.0f}")
     print(f"  kernel per CPU-s x {cores} cores: {cpu_rate['kernel'] * cores:,.0f} kicks/s (the machine alone)")
     print(f"  landing-time difference: vs scipy {error_scipy:.2e} s, vs numpy {error_numpy:.2e} s")
+
+    print("kick to first touchdown by physics      kernel.run: kicks/s (wall)   kicks per CPU-s   "
+          "vs quadratic (CPU)   simulate_batch (wall, once)")
+    rng = np.random.default_rng(2)
+    spin = rng.uniform(-SPIN, SPIN, (args.kicks, 3))
+    quadratic_rate = None
+    for label, air, spinning in PHYSICS:
+        physics = BatchKernel(Scenario(air=air))
+        x_physics = x0.copy()
+        if spinning:
+            x_physics[:, 6:9] = spin
+        p_physics = physics.parameter_matrix(args.kicks)
+        phases = physics.initial_phases(x_physics, p_physics)
+        physics.run(x_physics[:10], p_physics, phases[:10])
+        best = (math.inf, math.inf)
+        for _ in range(args.repeat):
+            _, wall, cpu = timed(physics.run, x_physics, p_physics, phases, None, None, args.threads)
+            best = (min(best[0], wall), min(best[1], cpu))
+        quadratic_rate = quadratic_rate or args.kicks / best[1]
+        _, whole, _ = timed(simulate_batch, v0, theta, beta, spin if spinning else None, air=air, threads=args.threads)
+        print(f"  {label:52} {args.kicks / best[0]:12,.0f}   {args.kicks / best[1]:14,.0f}   "
+              f"{args.kicks / best[1] / quadratic_rate:8.3f}   {args.kicks / whole:12,.0f}")
+    if args.memory and "outputs" in inspect.signature(simulate_batch).parameters:
+        peak, wall, landed = memory_peak(args.memory)
+        print(f"memory: simulate_batch of {args.memory:,} kicks keeping the landings: peak RSS {peak / 2**30:.2f} GiB "
+              f"({peak / args.memory:.0f} bytes per kick), {wall:.1f} s wall, {landed:,} landed")
 
     turf = load_ground("turf")
     n_roll = max(args.kicks // 100, 1000)

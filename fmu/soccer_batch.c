@@ -3,7 +3,7 @@
  * Included at the end of the translation unit that soccer_casadi/batch/codegen.py
  * generates for one model, so gcc inlines the model into the loop; that unit
  * provides the generated Runge-Kutta steps and dispatch (sc_advance, sc_guards,
- * sc_jet, sc_kinks, sc_reset, sc_lanes_adv), the tables sc_dense, sc_n_kinks and
+ * sc_jet, sc_kinks, sc_rhs, sc_reset, sc_lanes_adv), the tables sc_dense, sc_n_kinks and
  * sc_laned, SC_NP, SC_MAX_KINKS, SC_SZ_W and SC_LANES, and includes soccer_automaton.h (phase and kind codes,
  * guards per phase), and includes the shared event engine soccer_events.c just
  * before this file, which finds the guard crossings (soccer_events.h).
@@ -12,7 +12,8 @@
  *
  * - fixed steps of at most h_max[phase] (ending on the output grid when one is
  *   asked for), each a generated Runge-Kutta step that also returns every
- *   guard's value and rate at its end;
+ *   guard's value and rate and the right-hand side at its end, the first stage of
+ *   the next step (after an event it is evaluated anew, sc_rhs);
  * - in the phases with kink functions (sc_n_kinks: FLIGHT with a table), a step over
  *   which one changes sign (a branch of the right-hand side switches) is cut at the
  *   linear estimate of the crossing and taken again; that kink is not looked at for
@@ -78,6 +79,7 @@ typedef struct {
   int phase;
   double t0;
   const double* x0;
+  const double* f0; /* the right-hand side at (t0, x0) */
   const double* p;
   double* w;
 } sc_span;
@@ -85,8 +87,8 @@ typedef struct {
 /* SeGuardFn: guard j after the Runge-Kutta step of length tau from the span start */
 static int sc_step_guard(void* context, int j, double tau, double* g, double* r) {
   const sc_span* s = (const sc_span*) context;
-  double x[SC_NX], gv[SA_MAX_GUARDS], rv[SA_MAX_GUARDS], cv[SC_MAX_KINKS];
-  sc_advance(s->phase, s->t0, s->x0, s->p, tau, x, gv, rv, cv, s->w);
+  double x[SC_NX], gv[SA_MAX_GUARDS], rv[SA_MAX_GUARDS], cv[SC_MAX_KINKS], fv[SC_NX];
+  sc_advance(s->phase, s->t0, s->x0, s->p, tau, s->f0, x, gv, rv, cv, fv, s->w);
   *g = gv[j];
   *r = rv[j];
   return !(isfinite(*g) && isfinite(*r));
@@ -208,7 +210,7 @@ static void sc_count(sc_out* o, int kind, double t, const double* x) {
 typedef struct {
   int phase;
   double t, h;
-  const double *x0, *x1, *p;
+  const double *x0, *x1, *f0, *p;
   sc_jetv *j0, *j1;
   int *have0, *have1;
   double* w;
@@ -227,7 +229,7 @@ __attribute__((noinline))
 #endif
 static int sc_step_crossing(const sc_dense_span* d, int j, double g0, double r0, double g1, double r1, int armed,
                             double tol, double* tau) {
-  sc_span span = {d->phase, d->t, d->x0, d->p, d->w};
+  sc_span span = {d->phase, d->t, d->x0, d->f0, d->p, d->w};
   SeStep step = {sc_step_guard, &span, d->h, tol};
   SeBracket bracket;
   return se_bracket(&step, j, g0, r0, g1, r1, armed, &bracket) == 1 && se_root(&step, j, bracket, tau) == 0;
@@ -268,7 +270,7 @@ static int sc_dense_events(const sc_dense_span* d, int ng, unsigned cand, const 
   /* passive events before the one that ends the step, in time order; at each it is
      disarmed too (se_disarm_after) and a guard already <= 0 and not rising there
      fires at once (a ball that hops without rising above y = 0 lands at its apex) */
-  double x[SC_NX], g[SA_MAX_GUARDS], r[SA_MAX_GUARDS], c[SC_MAX_KINKS];
+  double x[SC_NX], g[SA_MAX_GUARDS], r[SA_MAX_GUARDS], c[SC_MAX_KINKS], f[SC_NX];
   for (;;) {
     int j = -1;
     for (int i = 0; i < ng; ++i) {
@@ -290,7 +292,7 @@ static int sc_dense_events(const sc_dense_span* d, int ng, unsigned cand, const 
     }
   }
   if (fire >= 0 && smooth[fire]) sc_dense_state(d->x0, d->j0, d->x1, d->j1, d->h, *s_end, xe);
-  else if (fire >= 0) sc_advance(d->phase, d->t, d->x0, d->p, *s_end * d->h, xe, g, r, c, d->w);
+  else if (fire >= 0) sc_advance(d->phase, d->t, d->x0, d->p, *s_end * d->h, d->f0, xe, g, r, c, f, d->w);
   return fire;
 }
 
@@ -346,6 +348,7 @@ typedef struct {
   double x[SC_NX], xe[SC_NX];
   double g0[SA_MAX_GUARDS], r0[SA_MAX_GUARDS];
   double c0[SC_MAX_KINKS]; /* kink functions at the step start */
+  double f0[SC_NX];        /* the right-hand side at the step start */
   double h_cut;            /* > 0: the next step is cut to this length (s) at a kink */
   int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold;
   unsigned disarmed, kink_off; /* kink_off: kinks not looked at for kink_hold more steps */
@@ -421,6 +424,7 @@ static int sc_plan(sc_kick* k) {
     k->fresh = 0;
     k->have[k->cur] = 0;
     sc_guards(phase, k->t, k->x, k->p, k->g0, k->r0, k->w);
+    sc_rhs(phase, k->t, k->x, k->p, k->f0, k->w);
     if (sc_n_kinks[phase]) sc_kinks(phase, k->t, k->x, k->p, k->c0, k->w);
     k->h_cut = 0.0;
     k->kink_off = 0u;
@@ -464,9 +468,10 @@ static double sc_kink_cut(const sc_kick* k, const double* c1, double h, int* whi
   return cut;
 }
 
-/* finish the planned step from its end state x1, guard values and rates g1, r1 and kink
-   functions c1 */
-static void sc_complete(sc_kick* k, const double* x1, const double* g1, const double* r1, const double* c1) {
+/* finish the planned step from its end state x1, guard values and rates g1, r1, kink
+   functions c1 and right-hand side f1 */
+static void sc_complete(sc_kick* k, const double* x1, const double* g1, const double* r1, const double* c1,
+                        const double* f1) {
   int phase = k->phase, ng = sa_n_guards[phase], fire;
   double h = k->t_next - k->t, s_end = 1.0;
   k->have[1 - k->cur] = 0;
@@ -484,20 +489,20 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   if (!cand) {
     fire = -1;
   } else if (sc_dense[phase]) {
-    sc_dense_span span = {phase, k->t, h, k->x, x1, k->p, &k->jets[k->cur], &k->jets[1 - k->cur],
+    sc_dense_span span = {phase, k->t, h, k->x, x1, k->f0, k->p, &k->jets[k->cur], &k->jets[1 - k->cur],
                           &k->have[k->cur], &k->have[1 - k->cur], k->w};
     int n_passive = 0;
     fire = sc_dense_events(&span, ng, cand, k->g0, k->r0, g1, r1, &k->disarmed, &k->o, &n_passive, &s_end, k->xe);
     k->n_events += n_passive;
     if (k->n_events > k->a->max_events) { sc_end(k, SC_RUNAWAY); return; }
   } else {
-    sc_span span = {phase, k->t, k->x, k->p, k->w};
+    sc_span span = {phase, k->t, k->x, k->f0, k->p, k->w};
     SeStep step = {sc_step_guard, &span, h, se_time_tolerance(SA_EVENT_TOL, k->t)};
-    double tau = 0.0, g[SA_MAX_GUARDS], r[SA_MAX_GUARDS], c[SC_MAX_KINKS];
+    double tau = 0.0, g[SA_MAX_GUARDS], r[SA_MAX_GUARDS], c[SC_MAX_KINKS], f[SC_NX];
     if (se_first_crossing(&step, ng, k->g0, k->r0, g1, r1, k->disarmed, &fire, &tau)) { sc_end(k, SC_NOT_FINITE); return; }
     if (fire >= 0) { /* the event's state: the Runge-Kutta step to it */
       s_end = tau / h;
-      sc_advance(phase, k->t, k->x, k->p, tau, k->xe, g, r, c, k->w);
+      sc_advance(phase, k->t, k->x, k->p, tau, k->f0, k->xe, g, r, c, f, k->w);
     }
   }
   if (k->o.n_planes) sc_planes(&k->o, phase, k->t, k->x, s_end * h, fire >= 0 ? k->xe : x1, k->p, k->w);
@@ -511,6 +516,7 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   memcpy(k->g0, g1, ng * sizeof(double));
   memcpy(k->r0, r1, ng * sizeof(double));
   memcpy(k->c0, c1, sc_n_kinks[phase] * sizeof(double));
+  memcpy(k->f0, f1, sizeof(k->f0));
   k->h_cut = 0.0;
   if (k->kink_hold > 0 && --k->kink_hold == 0) k->kink_off = 0u;
   k->cur = 1 - k->cur;
@@ -521,9 +527,9 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
 
 /* one planned step advanced by the scalar generated code */
 static void sc_step_scalar(sc_kick* k) {
-  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS];
-  sc_advance(k->phase, k->t, k->x, k->p, k->t_next - k->t, x1, g1, r1, c1, k->w);
-  sc_complete(k, x1, g1, r1, c1);
+  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS], f1[SC_NX];
+  sc_advance(k->phase, k->t, k->x, k->p, k->t_next - k->t, k->f0, x1, g1, r1, c1, f1, k->w);
+  sc_complete(k, x1, g1, r1, c1, f1);
 }
 
 #ifdef SC_LANES
@@ -532,13 +538,14 @@ static void sc_step_scalar(sc_kick* k) {
    vectorised lane step, a lane whose kick is in a phase without one runs it by
    the scalar code, and a lane whose kick is done takes the next kick */
 static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
-  double T[SC_LANES], H[SC_LANES], X[SC_NX * SC_LANES], P[SC_NP * SC_LANES];
+  double T[SC_LANES], H[SC_LANES], X[SC_NX * SC_LANES], F[SC_NX * SC_LANES], P[SC_NP * SC_LANES];
   double X1[SC_NX * SC_LANES], G1[SA_MAX_GUARDS * SC_LANES], R1[SA_MAX_GUARDS * SC_LANES];
-  double C1[SC_MAX_KINKS * SC_LANES];
-  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS];
+  double C1[SC_MAX_KINKS * SC_LANES], F1[SC_NX * SC_LANES];
+  double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS], f1[SC_NX];
   int live[SC_LANES] = {0};
   long next = i0;
   memset(X, 0, sizeof(X));
+  memset(F, 0, sizeof(F));
   memset(P, 0, sizeof(P));
   for (;;) {
     unsigned ready = 0u;
@@ -565,19 +572,19 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
           group |= 1u << l;
           T[l] = lanes[l].t;
           H[l] = lanes[l].t_next - lanes[l].t;
-          for (int i = 0; i < SC_NX; ++i) X[i * SC_LANES + l] = lanes[l].x[i];
+          for (int i = 0; i < SC_NX; ++i) { X[i * SC_LANES + l] = lanes[l].x[i]; F[i * SC_LANES + l] = lanes[l].f0[i]; }
         } else {
           T[l] = 0.0;
           H[l] = 0.0;
         }
       }
-      sc_lanes_adv(phase, T, X, P, H, X1, G1, R1, C1);
+      sc_lanes_adv(phase, T, X, P, H, F, X1, G1, R1, C1, F1);
       for (int l = 0; l < SC_LANES; ++l) {
         if (!((group >> l) & 1u)) continue;
-        for (int i = 0; i < SC_NX; ++i) x1[i] = X1[i * SC_LANES + l];
+        for (int i = 0; i < SC_NX; ++i) { x1[i] = X1[i * SC_LANES + l]; f1[i] = F1[i * SC_LANES + l]; }
         for (int j = 0; j < sa_n_guards[phase]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
         for (int j = 0; j < sc_n_kinks[phase]; ++j) c1[j] = C1[j * SC_LANES + l];
-        sc_complete(&lanes[l], x1, g1, r1, c1);
+        sc_complete(&lanes[l], x1, g1, r1, c1, f1);
       }
       ready &= ~group;
     }

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from soccer_casadi.batch import kernel as batch_kernel
 from soccer_casadi.batch.kernel import BatchKernel, kernel_source, launch_velocities, simulate_batch
 from soccer_casadi.batch.build import cache_key
 from soccer_casadi.batch.codegen import lane_source
@@ -121,3 +122,37 @@ def test_kernel_rejects_wrong_shapes():
     kernel = BatchKernel(Scenario(air=Air(lift="none")))
     with pytest.raises(ParameterError, match="initial states"):
         kernel.run(np.zeros((3, 8)), kernel.parameter_matrix(3))
+
+
+def test_outputs_keep_only_the_groups_asked_for():
+    rng = np.random.default_rng(3)
+    v0, theta, beta = rng.uniform(10, 30, 50), rng.uniform(5, 60, 50), rng.uniform(-20, 20, 50)
+    full = simulate_batch(v0, theta, beta)
+    landing = simulate_batch(v0, theta, beta, outputs=("landing",))
+    np.testing.assert_array_equal(landing.landing_position, full.landing_position)
+    np.testing.assert_array_equal(landing.landing_t, full.landing_t)
+    assert landing.apex_t is None and landing.event_counts is None and landing.final_state is None
+    assert len(landing) == 50 and np.all(landing.status == 0)
+    with pytest.raises(ParameterError, match="add \"events\" to outputs"):
+        landing.count("touchdown")
+
+
+def test_unknown_output_is_refused():
+    with pytest.raises(ParameterError, match="unknown output 'speed'; choose from: landing, apex"):
+        simulate_batch([20.0], 30.0, 0.0, outputs=("landing", "speed"))
+
+
+def test_blocks_of_kicks_give_the_results_of_one_run(monkeypatch):
+    # the kernel runs STREAM_BLOCK kicks per call; blocks of 7 must change nothing
+    rng = np.random.default_rng(4)
+    n = 30
+    v0, theta, beta = rng.uniform(10, 30, n), rng.uniform(5, 60, n), rng.uniform(-20, 20, n)
+    spin = rng.uniform(-30, 30, (n, 3))
+    whole = simulate_batch(v0, theta, beta, spin, ground=load_ground("turf"), t_end=20.0)
+    monkeypatch.setattr(batch_kernel, "STREAM_BLOCK", 7)
+    blocks = simulate_batch(v0, theta, beta, spin, ground=load_ground("turf"), t_end=20.0)
+    for name in ("landing_t", "apex_position", "rest_position", "event_counts", "touchdowns", "final_state", "status"):
+        np.testing.assert_array_equal(getattr(blocks, name), getattr(whole, name))
+    theta[17] = 95.0
+    with pytest.raises(ParameterError, match=r"kick 17: theta_deg must lie in \[-90, 90\]"):
+        simulate_batch(v0, theta, beta)

@@ -4,10 +4,14 @@ For every phase of a :class:`~soccer_casadi.model.hybrid.HybridModel` three kind
 CasADi Functions are built from the phase's own ``rhs``, guards and resets and
 turned into C by :class:`casadi.CodeGenerator`:
 
-``sc_adv_<k>(t, x, p, h) -> (x_next, g, r, c)``
-    One explicit Runge-Kutta step (order 6 by default) of length ``h`` from ``(t, x)``, the
-    values ``g`` and rates ``r`` of every guard of the phase at the end, and the values ``c``
-    of its kink functions there (:func:`kink_functions`).
+``sc_adv_<k>(t, x, p, h, f) -> (x_next, g, r, c, f_next)``
+    One explicit Runge-Kutta step (order 6 by default) of length ``h`` from ``(t, x)`` whose
+    first stage is the given right-hand side ``f`` there, the values ``g`` and rates ``r`` of
+    every guard of the phase at the end, the values ``c`` of its kink functions there
+    (:func:`kink_functions`), and the right-hand side at the end: the first stage of the
+    next step (first same as last, one evaluation of seven stages saved).
+``sc_rhs_<k>(t, x, p) -> f``
+    The right-hand side at a state (the first stage after an event).
 ``sc_knk_<k>(t, x, p) -> c``
     The kink functions at a state.
 ``sc_grd_<k>(t, x, p) -> (g, r)``
@@ -108,7 +112,9 @@ def kink_functions(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
         if op in _KINKED_BINARY or op in _KINKED_UNARY:
             node = nodes[k]
             if ca.depends_on(node, moving):
-                kinks.append(node.dep(0) - node.dep(1) if op in _KINKED_BINARY else node.dep(0))
+                kink = node.dep(0) - node.dep(1) if op in _KINKED_BINARY else node.dep(0)
+                if not any(ca.is_equal(kink, other, 2) for other in kinks):  # max(a, 0) and abs(a): one kink
+                    kinks.append(kink)
     return ca.densify(ca.vertcat(*kinks)) if kinks else ca.SX(0, 1)
 
 
@@ -117,22 +123,36 @@ def kink_functions(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
 FUNCTION_OPTIONS = {"cse": True}
 
 
+#: Index of the first reset in :func:`phase_functions`' list (advance, guards, jet, kinks, rhs, then resets).
+RESETS_FROM = 5
+
+
 def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> list[ca.Function]:
-    """The advance, guard, jet, kink and reset Functions of one phase (names as in the module docstring)."""
+    """The advance, guard, jet, kink, rhs and reset Functions of one phase (names as in the module docstring)."""
     t = ca.SX.sym("t")
     h = ca.SX.sym("h")
     x = ca.SX.sym("x", NX)
     p = ca.SX.sym("p", model.p.numel())
     k = int(pm.phase)
-    x_next = rk_step(lambda ts, xs: pm.rhs(ts, xs, p), t, x, h, tableau)
+    f0 = ca.SX.sym("f", NX)
+    stages = []
+
+    def stage(ts: ca.SX, xs: ca.SX) -> ca.SX:  # the first stage, at (t, x), is given
+        stages.append(ts)
+        return f0 if len(stages) == 1 else pm.rhs(ts, xs, p)
+
+    x_next = rk_step(stage, t, x, h, tableau)
     g_next, r_next = _guard_outputs(pm, t + h, x_next, p)
     kinks = kink_functions(pm, t, x, p)
     c_next = ca.substitute(kinks, ca.vertcat(t, x), ca.vertcat(t + h, x_next)) if kinks.numel() else kinks
+    f_next = ca.densify(pm.rhs(t + h, x_next, p))
     functions = [
-        ca.Function(f"sc_adv_{k}", [t, x, p, h], [ca.densify(x_next), g_next, r_next, c_next], FUNCTION_OPTIONS),
+        ca.Function(f"sc_adv_{k}", [t, x, p, h, f0], [ca.densify(x_next), g_next, r_next, c_next, f_next],
+                    FUNCTION_OPTIONS),
         ca.Function(f"sc_grd_{k}", [t, x, p], list(_guard_outputs(pm, t, x, p)), FUNCTION_OPTIONS),
         ca.Function(f"sc_jet_{k}", [t, x, p], jet_outputs(pm, t, x, p), FUNCTION_OPTIONS),
         ca.Function(f"sc_knk_{k}", [t, x, p], [kinks], FUNCTION_OPTIONS),
+        ca.Function(f"sc_rhs_{k}", [t, x, p], [ca.densify(pm.rhs(t, x, p))], FUNCTION_OPTIONS),
     ]
     for j, guard in enumerate(pm.guards):
         x_plus, code = guard.reset(t, x, p)
@@ -272,9 +292,9 @@ def _lanes(functions: dict[Phase, list[ca.Function]]) -> str:
     lines = [f"#define SC_LANES {LANES}", _LANE_PRAGMAS[0], *sources, _LANE_PRAGMAS[1],
              "static const int sc_laned[SA_N_PHASES] = {" + ", ".join(str(int(ph in laned)) for ph in Phase) + "};",
              "static void sc_lanes_adv(int phase, const double* t, const double* x, const double* p, const double* h,",
-             "                         double* xn, double* g, double* r, double* c) {",
+             "                         const double* f, double* xn, double* g, double* r, double* c, double* fn) {",
              "  switch (phase) {"]
-    lines += [f"    case {int(ph)}: sc_lanes_adv_{int(ph)}(t, x, p, h, xn, g, r, c); break;" for ph in sorted(laned)]
+    lines += [f"    case {int(ph)}: sc_lanes_adv_{int(ph)}(t, x, p, h, f, xn, g, r, c, fn); break;" for ph in sorted(laned)]
     lines += ["    default: break;", "  }", "}"]
     return "\n".join(lines) + "\n"
 
@@ -290,10 +310,14 @@ def _dispatch(model: HybridModel, functions: dict[Phase, list[ca.Function]]) -> 
             str(int(ph in DENSE_PHASES and ph in model.phases)) for ph in Phase) + "};",
         "static const int sc_n_kinks[SA_N_PHASES] = {" + ", ".join(str(n_kinks.get(ph, 0)) for ph in Phase) + "};",
     ]
-    adv = ["static void sc_advance(int phase, double t, const double* x, const double* p, double h,",
-           "                       double* xn, double* g, double* r, double* c, double* w) {",
-           "  const double* arg[4] = {&t, x, p, &h};",
-           "  double* res[4] = {xn, g, r, c};",
+    adv = ["static void sc_advance(int phase, double t, const double* x, const double* p, double h, const double* f,",
+           "                       double* xn, double* g, double* r, double* c, double* fn, double* w) {",
+           "  const double* arg[5] = {&t, x, p, &h, f};",
+           "  double* res[5] = {xn, g, r, c, fn};",
+           "  switch (phase) {"]
+    rhs = ["static void sc_rhs(int phase, double t, const double* x, const double* p, double* f, double* w) {",
+           "  const double* arg[3] = {&t, x, p};",
+           "  double* res[1] = {f};",
            "  switch (phase) {"]
     knk = ["static void sc_kinks(int phase, double t, const double* x, const double* p, double* c, double* w) {",
            "  const double* arg[3] = {&t, x, p};",
@@ -320,16 +344,18 @@ def _dispatch(model: HybridModel, functions: dict[Phase, list[ca.Function]]) -> 
         adv.append(f"    case {k}: sc_adv_{k}(arg, res, 0, w, 0); break;")
         grd.append(f"    case {k}: sc_grd_{k}(arg, res, 0, w, 0); break;")
         jet.append(f"    case {k}: sc_jet_{k}(arg, res, 0, w, 0); break;")
+        rhs.append(f"    case {k}: sc_rhs_{k}(arg, res, 0, w, 0); break;")
         if n_kinks[phase]:
             knk.append(f"    case {k}: sc_knk_{k}(arg, res, 0, w, 0); break;")
-        for j in range(len(phase_set) - 4):
+        for j in range(len(phase_set) - RESETS_FROM):
             rst.append(f"    case {k * width + j}: sc_rst_{k}_{j}(arg, res, 0, w, 0); break;")
     adv += ["    default: break;", "  }", "}"]
     grd += ["    default: break;", "  }", "}"]
     jet += ["    default: break;", "  }", "}"]
     knk += ["    default: break;", "  }", "}"]
+    rhs += ["    default: break;", "  }", "}"]
     rst += ["    default: return -2;", "  }", "  return (int) lround(code);", "}"]
-    return "\n".join(lines + adv + grd + jet + knk + rst) + "\n"
+    return "\n".join(lines + adv + grd + jet + knk + rhs + rst) + "\n"
 
 
 #: Names of the generated files of a kernel: the translation unit and the automaton header it includes.
