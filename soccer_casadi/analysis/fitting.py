@@ -30,16 +30,27 @@ are not identifiable from a ground track and are held at the given spin; the
 sidespin (w_y) is estimated from the bend.
 
 Uncertainty: J is the Jacobian of the predicted (inlier) observations with
-respect to the free parameters (CasADi AD through the same RK4 steps),
-s^2 = SSR / dof and C = s^2 (J^T J)^-1. In 2D the touchdown "y = 0" is one more
-observation with noise s, and t_k, t_l, known only to lie in their windows, add
-their uniform-window variance (width^2 / 12) through d theta / d t. A parameter
-is reported ``identifiable`` when its standard error is below a quarter of its
-plausible range (:data:`PLAUSIBLE_RANGE`); otherwise the bounds, not the data,
-determine it. The linearisation is poor where the spin is weakly determined: the
-lift C_L(S)/S is strongly nonlinear near S = 0, and on 30 noisy copies of a
-15 rad/s sidespin kick at 25 Hz with 5 cm noise the rms z-score of beta was 3.3
-(v0 and theta: 1.1, 0.9); there the standard error of beta is too small.
+respect to the free parameters (CasADi AD through the same RK4 steps) and the
+covariance is Huber's for an M-estimate, C = K^2 [sum psi^2 / (m - p)] /
+[mean psi']^2 (J^T J)^-1 (the soft-L1 loss's influence psi; s^2 (J^T J)^-1 for
+small residuals; :meth:`TrajectoryFit._covariance`). In 2D the touchdown
+"y = 0" is one more observation, and t_k, t_l, known only to lie in their
+windows, add their mean square distance to a time uniform in the window through
+d theta / d t. A parameter at the bound of its box is held by the bound: no
+standard error. A direction in which J is singular is not determined by the
+data: its parameters get no standard error. The lift law is strongly nonlinear
+near S = 0 (C_L(S) ~ 0.17 S there, a slope of 2.8 at S ~ 0.08), so a spin the
+data barely see is fitted on the steep part with a linearised standard error
+several times too small (rms z-scores of 1.5 for a kick without spin over 40
+noisy copies at 25 Hz, 5 cm): where the relative curvature along a lift
+parameter's profile direction exceeds :data:`NONLINEARITY_LIMIT`, its standard
+error comes from the profile of the sum of squares
+(:meth:`TrajectoryFit._profile_widening`). tests/test_tracking_coverage.py
+checks that 2-standard-error intervals hold the truth about 95 % of the time, in
+3D and in 2D. A parameter is reported ``identifiable`` when it has a standard
+error below a quarter of its plausible range (:data:`PLAUSIBLE_RANGE`) and,
+for the spin, the spin-parameter bound is not active; otherwise the bounds, not
+the data, determine it.
 
 Bounds from published kick data:
 
@@ -131,6 +142,20 @@ SPEED_RANGE = (0.0, 60.0)
 ELEVATION_LIMIT = math.radians(89.0)
 #: Plausible range of each parameter (user units): identifiable when SE < range / 4.
 PLAUSIBLE_RANGE = {"x0": 10.0, "y0": 2.0, "z0": 10.0, "v0": 40.0, "theta": 90.0, "beta": 180.0, "t_kick": 0.1}
+#: A parameter whose relative curvature (:meth:`TrajectoryFit._nonlinearity`) exceeds this has its standard
+#: error from the profile of the sum of squares (:meth:`TrajectoryFit._profile_widening`).
+NONLINEARITY_LIMIT = 0.5
+#: The parameters of the Magnus lift, whose law C_L(S) is strongly nonlinear near S = 0: their
+#: linearisation is checked (:meth:`TrajectoryFit._nonlinearity`).
+LIFT_PARAMETERS = ("wx", "wy", "wz", "lift_scale")
+#: Standard errors from the estimate where the profile is evaluated.
+PROFILE_STEP = 2.0
+#: Gauss-Newton steps refitting the other parameters at each profile point.
+PROFILE_ITERATIONS = 3
+#: Largest widening of a standard error by the profile.
+PROFILE_FACTOR_LIMIT = 10.0
+#: Singular values of the column-scaled Jacobian below this fraction of the largest are null directions.
+NULL_RCOND = 1e-8
 #: Grid nodes are padded up to a multiple of this, so flights of similar length share one solver.
 NODE_BUCKET = 32
 #: Samples where the verification compares CVODES with the fit.
@@ -320,7 +345,7 @@ class FitResult:
         ]
         return {
             "estimates": {
-                n: {"value": float(v), "standard_error": float(s), "identifiable": bool(self.identifiable.get(n, True))}
+                n: {"value": float(v), "standard_error": listed([s])[0], "identifiable": bool(self.identifiable.get(n, True))}
                 for n, v, s in zip(self.names, self.values, self.standard_errors)
             },
             "kick": self.kick,
@@ -333,7 +358,7 @@ class FitResult:
             "dof": self.dof,
             "outliers": int(np.count_nonzero(self.outliers)),
             "jacobian_condition": self.jacobian_condition,
-            "correlation": self.correlation().tolist(),
+            "correlation": [listed(row) for row in self.correlation()],
             "solver": self.solver.as_dict(),
             "verified": self.verified,
             "quality": self.quality,
@@ -354,6 +379,12 @@ def drag_scale_range(model: HybridModel, scenario: Scenario) -> tuple[float, flo
     else:
         cd = float(values[model.layout.index("cd")])
     return DRAG_CD_RANGE[0] / cd, DRAG_CD_RANGE[1] / cd
+
+
+def at_bound(value: float, low: float, high: float) -> bool:
+    """Whether ``value`` is within 0.1 % of the width of its box [low, high] from either end."""
+    margin = 1e-3 * (high - low)
+    return bool(value <= low + margin or value >= high - margin)
 
 
 def wrap_degrees(angle: float) -> float:
@@ -527,9 +558,12 @@ def _gauss_newton_hessian(opti: ca.Opti, curved: list) -> ca.Function:
     return ca.Function("nlp_hess_l", arguments, ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]).expand()
 
 
-def _prediction(fm: FitModel, size: int) -> ca.Function:
-    """``(q, tk, tl, grid, nominal) -> (positions (3, size), landing height, their Jacobian in (q, tk, tl))``."""
-    key = ("fit-prediction", fm.dynamics.signature, fm.scales, size)
+def _prediction(fm: FitModel, size: int, jacobian: bool = True) -> ca.Function:
+    """``(q, tk, tl, grid, nominal) -> (positions (3, size), landing height, their Jacobian in (q, tk, tl))``.
+
+    ``jacobian=False``: ``(q, tk, tl, grid, nominal) -> (positions and landing height)``, the second output alone.
+    """
+    key = ("fit-prediction", fm.dynamics.signature, fm.scales, size, jacobian)
 
     def build() -> CompiledSolver:
         began = time.perf_counter()
@@ -545,8 +579,8 @@ def _prediction(fm: FitModel, size: int) -> ca.Function:
         nodes = roll(starts, x0[moving], ca.repmat(xc, 1, size), ca.repmat(p, 1, size), grid - starts)
         last = dyn.interval(1)(grid[-1], nodes[:, -1], xc, p, tl - grid[-1])
         out = ca.vertcat(ca.vec(nodes[0:3, :]), last[moving.index(1)])
-        jac = ca.jacobian(out, ca.vertcat(q, tk, tl))
-        f = ca.Function("predict", [q, tk, tl, grid, nominal], [nodes, out, jac]).expand()
+        outputs = [nodes, out, ca.jacobian(out, ca.vertcat(q, tk, tl))] if jacobian else [out]
+        f = ca.Function("predict", [q, tk, tl, grid, nominal], outputs).expand()
         return CompiledSolver(f, 0, 0, time.perf_counter() - began)
 
     return compiled(key, build)[0].function
@@ -793,7 +827,7 @@ class TrajectoryFit:
 
     def _result(self, q: np.ndarray, tk: float, tl: float, report: SolverReport, predict: ca.Function) -> FitResult:
         fm, grid = self.fm, self.grid
-        nodes, _, jacobian = (np.asarray(v) for v in predict(q, tk, tl, grid.times.reshape(1, -1), fm.nominal))
+        nodes, out0, jacobian = (np.asarray(v) for v in predict(q, tk, tl, grid.times.reshape(1, -1), fm.nominal))
         n = len(self.observations.t)
         fitted = nodes[0:3, grid.index].T
         observed = self.observations.position
@@ -804,43 +838,65 @@ class TrajectoryFit:
         inlier = seen & ~outlying
         # Jacobian rows of the inlier components: position (3, size) stacked column-major, then the landing height.
         rows = np.array([3 * grid.index[i] + k for i in range(n) for k in range(3) if inlier[i, k]], dtype=int)
+        if self.dimension == 2:
+            rows = np.r_[rows, jacobian.shape[0] - 1]
         free = [i for i in range(fm.n_q) if self.lower[i] < self.upper[i]]
         columns = free + ([fm.n_q] if "t_kick" in self.names else [])
-        J = jacobian[rows][:, columns]
         r = residuals[inlier]
-        if self.dimension == 2:
-            J = np.vstack([J, jacobian[-1:, columns]])
-        n_par = len(columns)
-        dof = max(len(r) - n_par, 1)
+        dof = max(len(r) - len(columns), 1)
         ssr = float(np.sum(r**2))
         sigma = math.sqrt(ssr / dof)
-        column_scale = np.linalg.norm(J, axis=0)
-        column_scale[column_scale == 0] = 1.0
-        scaled = J / column_scale
-        condition = float(np.linalg.cond(scaled))
-        information = np.linalg.pinv(scaled.T @ scaled) / np.outer(column_scale, column_scale)
-        covariance = sigma**2 * information
         notes = list(self.notes)
-        if self.dimension == 2:
-            # The kick and touchdown times are known only to their windows: add their uniform-window variance.
-            for index, window in ((fm.n_q, self.kick_window), (fm.n_q + 1, self.landing_window)):
-                d_residual = np.r_[jacobian[rows, index], jacobian[-1, index]]
-                d_theta = -information @ (J.T @ d_residual)
-                covariance = covariance + np.outer(d_theta, d_theta) * (window[1] - window[0]) ** 2 / 12.0
+        # Parameters at a bound of their box are held there by the bound, not by the data.
+        held = [c for c in columns if c < fm.n_q and at_bound(q[c], self.lower[c], self.upper[c])]
+        active = [c for c in columns if c not in held]
+        J = jacobian[rows][:, active]
+        covariance, condition, undetermined = self._covariance(J, r, jacobian[rows], active, (tk, tl))
+        out0, rollout = out0.reshape(-1), _prediction(fm, grid.size, jacobian=False)
+        every = FULL_NAMES + tuple(f"{scale}_scale" for scale in self.scales)
+        lifting = [k for k, c in enumerate(active) if c < fm.n_q and every[c] in LIFT_PARAMETERS]
+        curvature = self._nonlinearity(rollout, q, tk, tl, out0, rows, J, covariance, active, lifting)
+        measured = np.r_[r, out0[-1:] if self.dimension == 2 else []]
+        widened = self._profile_widening(
+            rollout, q, tk, tl, out0[rows] - measured, rows, J, covariance, active, curvature > NONLINEARITY_LIMIT, sigma,
+            float(np.sum(measured**2)),
+        )
+        covariance = covariance * np.outer(widened, widened)
         if condition > 1e8:
             notes.append(f"the Jacobian is nearly singular (condition {condition:.3g}): some parameters are not determined by these data")
         to_user = np.array([1.0 if (c >= fm.n_q or c not in (4, 5)) else 180.0 / math.pi for c in columns])
         values = np.r_[q, tk][columns] * to_user
         if "beta" in self.names:
             values[self.names.index("beta")] = wrap_degrees(values[self.names.index("beta")])
-        covariance = covariance * np.outer(to_user, to_user)
+        full = np.full((len(columns), len(columns)), np.nan)
+        where = [columns.index(c) for c in active]
+        full[np.ix_(where, where)] = covariance
+        covariance = full * np.outer(to_user, to_user)
+        for k in where:
+            if undetermined[where.index(k)]:
+                covariance[k, :] = covariance[:, k] = np.nan
         errors = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
+        spin_bound = self.fit_spin and self._spin_parameter_active(q)
         identifiable = {}
         for name, error, column in zip(self.names, errors, columns):
             span = PLAUSIBLE_RANGE.get(name)
             if span is None:
                 span = float(self.upper[column] - self.lower[column])
-            identifiable[name] = bool(error < span / 4.0)
+            identifiable[name] = bool(error < span / 4.0) and not (spin_bound and name in ("wx", "wy", "wz"))
+        held_names = [self.names[columns.index(c)] for c in held]
+        if held_names:
+            notes.append(f"{', '.join(held_names)} at the bound of the box: held by the bound, not the data (no standard error)")
+        singular = [self.names[columns.index(c)] for k, c in enumerate(active) if undetermined[k]]
+        if singular:
+            notes.append(f"not determined by these data, the Jacobian is singular there (no standard error): {', '.join(singular)}")
+        profiled = [f"{self.names[columns.index(c)]} x{widened[k]:.2f}" for k, c in enumerate(active) if curvature[k] > NONLINEARITY_LIMIT]
+        if profiled:
+            notes.append(
+                "the model is far from linear over the standard errors of some parameters (relative curvature > "
+                f"{NONLINEARITY_LIMIT:g}); their standard errors are from the profile of the sum of squares instead: {', '.join(profiled)}"
+            )
+        if spin_bound:
+            notes.append(f"the spin is at its bound S = r|w|/v0 = {SPIN_PARAMETER_LIMIT:g}: wx, wy, wz are not identifiable")
         kick = {
             "t_kick": tk,
             "position": [float(v) for v in q[0:3]],
@@ -879,6 +935,136 @@ class TrajectoryFit:
             notes.append(f"{int(result.outliers.sum())} sample(s) flagged as outliers (beyond {OUTLIER_FACTOR:g} robust sd) and left out of sigma")
         result.quality = self._judge(q, result)
         return result
+
+    def _covariance(
+        self, J: np.ndarray, r: np.ndarray, rows_jacobian: np.ndarray, active: list, times: tuple[float, float]
+    ) -> tuple[np.ndarray, float, np.ndarray]:
+        """Covariance of the ``active`` columns, the condition number of the column-scaled J, and which are undetermined.
+
+        Huber's covariance of an M-estimate (Huber & Ronchetti 2009, Robust
+        Statistics, 2nd ed., Wiley, Sec. 7.6, the first of their three forms):
+        C = K^2 [sum psi(u)^2 / (m - p)] / [mean psi'(u)]^2 c^2 (J^T J)^-1 over the
+        m inlier components, u = r / c with c the loss scale, psi(u) = u / sqrt(1 + u^2)
+        the soft-L1 loss's influence, K = 1 + (p / m) var(psi') / mean(psi')^2.
+        For residuals small against c it is s^2 (J^T J)^-1; at r ~ c it is 8 %
+        larger (the soft-L1 estimate is less efficient than least squares on
+        Gaussian noise, the price of its robustness). A direction in which the
+        column-scaled J has a singular value below :data:`NULL_RCOND` of the
+        largest is not determined by the data: parameters with a component over
+        0.1 in it are ``undetermined`` (a pseudo-inverse would give them a tiny
+        variance). In 2D the kick and touchdown ``times`` t, known only to lie in
+        their windows, add the mean square distance from the estimate to a time
+        uniform in the window, width^2 / 12 + (t - centre)^2, through d theta / d t
+        (width^2 / 12 alone was too small when the estimate sits at an end of
+        its window, as it often does: rms z-scores of 1.7 for the kick place over
+        40 noisy copies of a 2D kick, measured).
+        """
+        fm = self.fm
+        m, p = len(r), len(active)
+        u = r / self.noise
+        influence, slope = u / np.sqrt(1.0 + u**2), (1.0 + u**2) ** -1.5
+        mean_slope = float(np.mean(slope)) if m else 1.0
+        correction = 1.0 + (p / max(m, 1)) * float(np.var(slope)) / mean_slope**2 if m else 1.0
+        scale = correction**2 * self.noise**2 * float(np.sum(influence**2)) / max(m - p, 1) / mean_slope**2
+        column_scale = np.linalg.norm(J, axis=0)
+        column_scale[column_scale == 0] = 1.0
+        scaled = J / column_scale
+        _, singular, vectors = np.linalg.svd(scaled, full_matrices=False) if p else (None, np.ones(0), np.zeros((0, 0)))
+        condition = float(singular[0] / singular[-1]) if p and singular[-1] > 0 else (math.inf if p else 1.0)
+        null = singular < NULL_RCOND * (singular[0] if p else 1.0)
+        undetermined = np.any(np.abs(vectors[null]) > 0.1, axis=0) if null.any() else np.zeros(p, dtype=bool)
+        information = np.linalg.pinv(scaled.T @ scaled) / np.outer(column_scale, column_scale)
+        covariance = scale * information
+        if self.dimension == 2:
+            for index, window, time in ((fm.n_q, self.kick_window, times[0]), (fm.n_q + 1, self.landing_window, times[1])):
+                d_theta = -information @ (J.T @ rows_jacobian[:, index])
+                spread = (window[1] - window[0]) ** 2 / 12.0 + (time - 0.5 * (window[0] + window[1])) ** 2
+                covariance = covariance + np.outer(d_theta, d_theta) * spread
+        return covariance, condition, undetermined
+
+    def _nonlinearity(
+        self, rollout: ca.Function, q: np.ndarray, tk: float, tl: float, out0: np.ndarray, rows: np.ndarray,
+        J: np.ndarray, covariance: np.ndarray, active: list, checked: list,
+    ) -> np.ndarray:
+        """Per active column: how far the model departs from its linearisation one standard error away (-).
+
+        Measured for the ``checked`` columns (:data:`LIFT_PARAMETERS`, those of the
+        one strongly nonlinear law of a flight), 0 for the others.
+
+        Along each parameter's linearised profile direction (the parameter moved by
+        one standard error, the others by their regression on it,
+        d = C[:, j] / se_j) the predictions move by J d to first order; the
+        measure is |f(q +- d) - f(q) - J d| / |J d|, the worse side (a relative
+        curvature over the confidence region, after Bates & Watts 1980, "Relative
+        curvature measures of nonlinearity", J. R. Stat. Soc. B 42, 1-25). It is
+        ~0.01 for the launch speed and angles of a tracked kick; where it is of
+        order one the standard error describes the model at the estimate, not the
+        data's uncertainty: the lift C_L(S) of the Asai et al. table (a monotone
+        cubic) rises from 0.17 S near S = 0 to a slope of 2.8 at S ~ 0.08, so a
+        spin the data barely see is estimated on the steep part with a standard
+        error several times too small.
+        """
+        measure = np.zeros(len(active))
+        grid, base = self.grid.times.reshape(1, -1), np.r_[q, tk]
+        for j in checked:
+            se = math.sqrt(covariance[j, j]) if covariance[j, j] > 0 else 0.0
+            if not math.isfinite(se) or se == 0.0:
+                continue
+            step = covariance[:, j] / se
+            linear = J @ step
+            size = float(np.linalg.norm(linear))
+            if not size > 0.0:
+                continue
+            for sign in (1.0, -1.0):
+                moved = base.copy()
+                moved[active] += sign * step
+                change = np.asarray(rollout(moved[:-1], moved[-1], tl, grid, self.fm.nominal)).reshape(-1)[rows] - out0[rows]
+                departure = float(np.linalg.norm(change - sign * linear)) / size
+                measure[j] = max(measure[j], departure if math.isfinite(departure) else math.inf)
+        return measure
+
+    def _profile_widening(
+        self, rollout: ca.Function, q: np.ndarray, tk: float, tl: float, observed_rows: np.ndarray, rows: np.ndarray,
+        J: np.ndarray, covariance: np.ndarray, active: list, nonlinear: np.ndarray, sigma: float, floor: float,
+    ) -> np.ndarray:
+        """Per active column: the factor (>= 1) its standard error takes from the profile of the sum of squares.
+
+        Only for the ``nonlinear`` columns (the others: 1). The parameter is held at
+        its estimate +- :data:`PROFILE_STEP` standard errors and the others are
+        fitted again by :data:`PROFILE_ITERATIONS` Gauss-Newton steps with the
+        Jacobian of the estimate (a chord method: one roll-out per step), least
+        squares over the inlier components, from the linearised profile. The rise
+        of the sum of squares above ``floor`` (its value at the estimate) gives the
+        profile t, tau = sqrt(delta SSR) / s (Bates & Watts 1988, Nonlinear
+        Regression Analysis and Its Applications, Wiley, Sec. 6.1); a linear model
+        has tau = PROFILE_STEP. Where the data rise less, the interval reaches
+        further: the standard error is widened by PROFILE_STEP / tau on the worse
+        side, at most :data:`PROFILE_FACTOR_LIMIT`; it is never narrowed.
+        """
+        factors = np.ones(len(active))
+        grid, base = self.grid.times.reshape(1, -1), np.r_[q, tk]
+        for j in np.flatnonzero(nonlinear):
+            se = math.sqrt(covariance[j, j])
+            others = [active[k] for k in range(len(active)) if k != j]
+            solve = np.linalg.pinv(np.delete(J, j, axis=1))
+            worst = PROFILE_STEP
+            for sign in (1.0, -1.0):
+                z = base.copy()
+                z[active] += sign * PROFILE_STEP * covariance[:, j] / se
+                best = math.inf
+                for _ in range(PROFILE_ITERATIONS + 1):
+                    residual = np.asarray(rollout(z[:-1], z[-1], tl, grid, self.fm.nominal)).reshape(-1)[rows] - observed_rows
+                    best = min(best, float(np.sum(residual**2)))
+                    z[others] -= solve @ residual
+                tau = math.sqrt(max(best - floor, 0.0)) / sigma if sigma > 0 and math.isfinite(best) else 0.0
+                worst = min(worst, tau)
+            factors[j] = min(PROFILE_STEP / worst, PROFILE_FACTOR_LIMIT) if worst > 0 else PROFILE_FACTOR_LIMIT
+        return factors
+
+    def _spin_parameter_active(self, q: np.ndarray) -> bool:
+        """Whether the spin parameter r|w|/v0 is at its bound :data:`SPIN_PARAMETER_LIMIT`."""
+        radius = 0.5 * float(self.fm.nominal[self.fm.model.layout.index("diameter")])
+        return radius * float(np.linalg.norm(q[6:9])) >= SPIN_PARAMETER_LIMIT * q[3] * (1 - 1e-3)
 
     def predict(self, result: FitResult) -> np.ndarray:
         """Fitted positions (n, 3) at the observation times (m)."""
@@ -934,14 +1120,13 @@ class TrajectoryFit:
         if not result.solver.success:
             reasons.append(f"solver: {result.solver.status}")
         for k, name in enumerate(("wx", "wy", "wz")):
-            if name in result.names and abs(q[6 + k]) >= SPIN_LIMIT * (1 - 1e-3):
+            if name in result.names and at_bound(q[6 + k], -SPIN_LIMIT, SPIN_LIMIT):
                 reasons.append(f"{name} = {q[6 + k]:.1f} rad/s at its bound +-{SPIN_LIMIT:g} rad/s (implausible spin)")
-        radius = 0.5 * float(self.fm.nominal[self.fm.model.layout.index("diameter")])
-        if self.fit_spin and radius * float(np.linalg.norm(q[6:9])) >= SPIN_PARAMETER_LIMIT * q[3] * (1 - 1e-3):
+        if self.fit_spin and self._spin_parameter_active(q):
             reasons.append(f"spin {np.linalg.norm(q[6:9]):.1f} rad/s at its bound S = r|w|/v0 = {SPIN_PARAMETER_LIMIT:g} (implausible spin)")
         for k, (scale, (low, high)) in enumerate(zip(self.scales, self.fm.scale_bounds)):
             value = q[9 + k]
-            if value <= low + 1e-3 * (high - low) or value >= high - 1e-3 * (high - low):
+            if at_bound(value, low, high):
                 reasons.append(f"{scale} scale {value:.3f} at its bound [{low:.3g}, {high:.3g}]")
         fraction = float(np.mean(result.outliers))
         if fraction > OUTLIER_FRACTION:

@@ -58,7 +58,9 @@ def _human(result: dict) -> str:
     ]
     for name, estimate in result["estimates"].items():
         undetermined = "" if estimate["identifiable"] else "  (not identifiable from these data)"
-        lines.append(f"  {name:<11} {estimate['value']:12.5f} +/- {estimate['standard_error']:.5f}{undetermined}")
+        error = estimate["standard_error"]
+        spread = f"+/- {error:.5f}" if error is not None else "(no standard error)"
+        lines.append(f"  {name:<11} {estimate['value']:12.5f} {spread}{undetermined}")
     lines.append(
         f"residual rms {result['residual_rms_m'] * 100:.3f} cm, noise estimate {result['sigma_m'] * 100:.3f} cm, "
         f"dof {result['dof']}, outliers {result['outliers']}"
