@@ -4,8 +4,8 @@ Tolerances
 ----------
 * Closed form (paper drag, no ground): the forward-sensitivity pass integrates at
   1e-12, so its derivatives carry errors of that order relative to the
-  trajectory's scales; measured 3e-11 relative to each output's largest
-  derivative. Checked at 1e-9.
+  trajectory's scales; measured 3e-12 relative to each output's largest
+  derivative. Checked at 1e-10.
 * Central differences: step h = 1e-4 max(|p|, 1). Truncation error ~h^2
   (measured: the differences move by < 1e-6 relative between h = 1e-4 and
   1e-5); noise = simulation error / h, ~1e-10 |y| / h at the simulator's 1e-10
@@ -106,7 +106,7 @@ def test_paper_model_jacobian_matches_derivative_of_closed_form():
     assert result.values == pytest.approx(paper_closed_form(*nominal), rel=1e-10, abs=1e-9)
     reference = complex_step_jacobian(paper_closed_form, nominal)
     row_scale = np.max(np.abs(reference), axis=1, keepdims=True)
-    assert np.all(np.abs(result.jacobian - reference) <= 1e-9 * row_scale)
+    assert np.all(np.abs(result.jacobian - reference) <= 1e-10 * row_scale)
     # the event-time sensitivity is in there: landing time per m/s and per degree
     assert result.entry("landing.t", "v0") == pytest.approx(reference[4, 0], rel=1e-9)
     assert result.entry("landing.t", "theta") == pytest.approx(reference[4, 1], rel=1e-9)
@@ -197,7 +197,7 @@ def test_jacobian_to_rest_does_not_depend_on_the_nominal_simulations_tolerance()
     """The pass integrates at its own tolerance; the nominal simulation only fixes the path and its durations.
 
     Simulated at 1e-10 and at 1e-12, the event times of the kick drift apart along the path (3e-8 s by the
-    rest); the two Jacobians agree to 6e-8 scaled and the values to 4e-12 relative (measured). Carrying the
+    rest); the two Jacobians agree to 7e-10 scaled and the values to 4e-12 relative (measured). Carrying the
     state's derivatives over each Newton step without the motion of the event (f' delta dT) moved them by 3e-6.
     """
     results = []
@@ -207,7 +207,7 @@ def test_jacobian_to_rest_does_not_depend_on_the_nominal_simulations_tolerance()
     coarse, fine = results
     assert coarse.outputs == fine.outputs and coarse.outputs[-1] == "rest.range"
     assert coarse.values == pytest.approx(fine.values, rel=1e-10, abs=1e-10)
-    assert_scaled_close(coarse, fine.jacobian, tol=5e-7)
+    assert_scaled_close(coarse, fine.jacobian, tol=1e-8)
 
 
 def test_phase_sensitivity_integrators_are_built_once_per_structure():

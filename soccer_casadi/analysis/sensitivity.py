@@ -13,20 +13,22 @@ How it works
    segment starts from the pass's own state after the previous event and runs
    for the simulator's duration of it, T_k* - T_(k-1)*. No event is located again.
 3. At each event the saltation, from the guard's value g, rate gdot (dg/dt along
-   the flow) and gradient and the phase's right-hand side f with its Jacobian,
-   all at the segment's integrated end point. The two integrations differ by
-   about their tolerances, so the root on this one lies delta = -g/gdot past
-   that end (on grass at the simulator's 1e-10: median 2e-10 s, at most 9e-9 s
-   over a 9 s roll); with dx, dp the derivatives of the state and the parameters,
+   the flow) and gradient and the phase's right-hand side f with its Jacobian.
+   The two integrations differ by about their tolerances, so the root on this
+   one lies delta = -g/gdot past the segment's integrated end (on grass at the
+   simulator's 1e-10: median 2e-10 s, at most 9e-9 s over a 9 s roll). The
+   state and its derivatives at fixed time, dx, are carried over delta to first
+   order, x_r = x + f delta and dx_r = dx + (f_x dx + f_p dp) delta (dp the
+   parameters' derivatives), and the event is taken there:
 
-       dT = -(g_x dx + g_p dp) / gdot,
-       dx_event = dx + f dT + (f_t dT + f_x (dx + f dT) + f_p dp) delta,
+       dT = -(g_x dx_r + g_p dp) / gdot,      dx_event = dx_r + f dT,
 
-   the implicit-function-theorem event-time sensitivity, the state at a moving
-   event, and the state's derivatives carried the delta on to the root (the
-   last term, first order in delta; 5e-8 scaled on the grass Jacobian, where
-   re-integrating to the root by Newton's method agrees with this to 7e-8). The
-   reset's Jacobian gives the derivatives after the event:
+   with g_x, g_p, gdot and f at the root: the implicit-function-theorem
+   event-time sensitivity and the state at a moving event. Re-integrating to
+   the root by Newton's method instead agrees with this to 9e-9 scaled on
+   grass; taken at the integrated end instead of the root, the paper model's
+   landing derivatives were 8e-10 relative off its closed form (3e-12 now).
+   The reset's Jacobian gives the derivatives after the event:
    dx+ = R_t dT + R_x dx_event + R_p dp. The guards and resets are the model's
    own Functions, so any phase and event of the automaton is handled alike.
 
@@ -34,10 +36,11 @@ How it works
    stay at its own tolerance (1e-12) and the simulator's (1e-10) drift from them
    along the path, by 3e-8 s at the rest on grass. With durations delta is each
    segment's own difference, and the first-order carry of step 3 stays well
-   inside its range (integrating to the simulator's times instead moved the
-   grass Jacobian by 3e-7 scaled). Restarting each segment from the simulator's
-   states would keep delta small too, but leave the outputs' values at the
-   simulator's accuracy (1.2e-10 relative off the paper model's closed form).
+   inside its range: the Jacobian to rest on grass is the same to 7e-10 scaled
+   from a simulation at 1e-10 or at 1e-12. Restarting each segment from the
+   simulator's states would keep delta small too, but leave the outputs' values
+   at the simulator's accuracy (1.2e-10 relative off the paper model's closed
+   form).
 4. Outputs are read at the events; a plane crossing is an event of the guard
    x_axis - level.
 
@@ -831,22 +834,25 @@ class PhaseSensitivity:
     def root(self, start: _Point, t_star: float, condition, p: np.ndarray, dp: np.ndarray) -> _Point:
         """The root near ``t_star`` (s) of ``condition`` on the integration from ``start``, with its derivatives.
 
-        One integration to ``t_star``, then one Newton step delta = -g/gdot (the
-        root of this integration lies within its tolerance of ``t_star``) and
-        the saltation of the module docstring.
+        One integration to ``t_star``; one Newton step delta = -g/gdot to the
+        root of this integration (within its tolerance of ``t_star``), which the
+        state and its derivatives at fixed time are carried over to first order;
+        then the saltation of the module docstring, at the root.
         """
         x, dx = self.sweep(start, p, dp, t_star) if t_star != start.t else (start.x, start.dx)
-        value, rate, gradient = condition(t_star, x)
+        value, rate, _ = condition(t_star, x)
         if rate == 0.0:
             raise SimulationError(f"a guard of {self.phase.name.lower()} is tangent at t = {t_star:.6g} s: no derivative")
         f, jacobian = (np.asarray(v.full(), float) for v in self._rhs(t_star, x, p))
         f = f.reshape(-1)
+        f_t, f_x, f_p = jacobian[:, 0], jacobian[:, 1 : 1 + NX], jacobian[:, 1 + NX :]
         delta = -value / rate
-        dt = -(gradient[1 : 1 + NX] @ dx + gradient[1 + NX :] @ dp) / rate
-        dx_event = dx + np.outer(f, dt)
-        # d/du of f at the moving event, which carries dx_event the delta on to the root
-        df = np.outer(jacobian[:, 0], dt) + jacobian[:, 1 : 1 + NX] @ dx_event + jacobian[:, 1 + NX :] @ dp
-        return _Point(t_star + delta, x + f * delta, dt, dx_event + df * delta)
+        t_root, x_root = t_star + delta, x + f * delta
+        dx_root = dx + (f_x @ dx + f_p @ dp) * delta
+        _, rate, gradient = condition(t_root, x_root)
+        dt = -(gradient[1 : 1 + NX] @ dx_root + gradient[1 + NX :] @ dp) / rate
+        f_root = f + (f_t + f_x @ f) * delta
+        return _Point(t_root, x_root, dt, dx_root + np.outer(f_root, dt))
 
     def reset(self, j: int, event: _Point, p: np.ndarray, dp: np.ndarray) -> _Point:
         """The point after guard j's reset at ``event``, with its derivatives."""
