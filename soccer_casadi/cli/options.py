@@ -53,7 +53,46 @@ def parse_mode(text: str, modes: tuple[str, ...], option: str, file_modes: tuple
 def add_physics_options(parser: argparse.ArgumentParser) -> None:
     """Declare the kick, ball, air, ground and simulation options."""
     group = parser.add_argument_group("kick, ball, air and ground")
+    _config_option(group)
+    _kick_arguments(group)
+    _air_arguments(group)
+    _ball_arguments(group)
+    _ground_goal_time_arguments(group)
+
+
+def add_flight_options(parser: argparse.ArgumentParser, ground: str = "none") -> None:
+    """Declare the ball and air options (and ``--config``) of :func:`add_physics_options`: the physics of the
+    flights between contacts, for a command that takes the kicks from data.
+
+    The kick, ground and simulation options are not declared; their attributes are
+    set to None (``ground``: the given ground) so that :func:`scenario_from_args`
+    reads the parsed options as it does for the other commands.
+    """
+    group = parser.add_argument_group("ball and air")
+    _flight_arguments(group)
+    declared = _defaults(_flight_arguments)
+    unset = {name: None for name in _defaults(add_physics_options) if name not in declared}
+    parser.set_defaults(**{**unset, "ground": ground})
+
+
+def _flight_arguments(group) -> None:
+    _config_option(group)
+    _air_arguments(group)
+    _ball_arguments(group)
+
+
+def _defaults(declare) -> dict[str, Any]:
+    """The attributes (and defaults) a set of options gives a parsed namespace."""
+    probe = argparse.ArgumentParser(add_help=False)
+    declare(probe)
+    return vars(probe.parse_args([]))
+
+
+def _config_option(group) -> None:
     group.add_argument("--config", metavar="FILE.toml", help="scenario, ball or air file in the models/ format")
+
+
+def _kick_arguments(group) -> None:
     group.add_argument("--v0", type=float, help="launch speed (m/s)")
     group.add_argument("--theta", type=float, help="projectile (elevation) angle (degrees)")
     group.add_argument("--beta", type=float, help="orientation angle, positive towards -z (degrees)")
@@ -63,6 +102,9 @@ def add_physics_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--spin-rps", help="launch spin WX,WY,WZ in revolutions per second")
     group.add_argument("--lever-arm", help="foot contact point X,Y,Z from the ball centre (m): an off-centre kick adds spin")
     group.add_argument("--kick-profile", help=f"force profile of the kick phase: {' or '.join(KICK_PROFILES)}")
+
+
+def _air_arguments(group) -> None:
     group.add_argument(
         "--drag", help="drag law: paper (per axis), quadratic, crisis (Goff & Carre 2010) or table[:FILE.csv] (Cd(Re))"
     )
@@ -78,8 +120,14 @@ def add_physics_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--K", help="air resistance coefficient (kg/m): one value or Kx,Ky,Kz")
     group.add_argument("--cd", type=float, help="drag coefficient (-)")
     group.add_argument("--density", type=float, help="air density (kg/m3)")
+
+
+def _ball_arguments(group) -> None:
     group.add_argument("--mass", type=float, help="ball mass (kg)")
     group.add_argument("--diameter", type=float, help="ball diameter (m)")
+
+
+def _ground_goal_time_arguments(group) -> None:
     group.add_argument(
         "--ground", help="ground model from models/grounds (grass, turf, rigid) or none (stop at touchdown)"
     )

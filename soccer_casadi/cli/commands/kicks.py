@@ -10,6 +10,7 @@ from pathlib import Path
 from soccer_casadi.analysis.fitting import DEFAULT_NOISE
 from soccer_casadi.analysis.tracking import KLOPPY_PROVIDERS, fit_flights, read_csv, read_kloppy, segment, write_table
 from soccer_casadi.cli.main import UsageError
+from soccer_casadi.cli.options import add_flight_options, scenario_from_args
 
 NAME = "kicks"
 HELP = "cut a ball track into flights and fit every kick: a kick table (CSV, JSON, Parquet) and a pitch figure"
@@ -35,9 +36,11 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="kicks-out", metavar="DIR", help="folder for kicks.csv, kicks.json, kicks.parquet, kicks.png")
     parser.add_argument("--no-plot", action="store_true", help="skip the figure")
     parser.add_argument("--json", action="store_true", help="print one JSON object (the summary and the kick table)")
+    add_flight_options(parser)
     parser.epilog = (
         "CSV tracks are in the project's axes (x along, z across from the centre spot, y up, y = 0 a resting ball). "
-        "Exit status 0 when every fitted kick is trusted, 1 when some are flagged (the table says why)."
+        "The ball and air options set the model every flight is fitted with (the drag scale is estimated on top "
+        "of the drag law). Exit status 0 when every fitted kick is trusted, 1 when some are flagged (the table says why)."
     )
 
 
@@ -54,6 +57,9 @@ def _arguments(pairs: list[str]) -> dict:
 def run(args: argparse.Namespace) -> int:
     """Read, segment, fit, write; print a summary or the JSON object."""
     began = time.perf_counter()
+    if args.wind_profile is not None and args.wind_profile.startswith("table"):
+        raise UsageError("--wind-profile table has no use here: a wind time series cannot follow a track's kick times; give --wind")
+    scenario = scenario_from_args(args)
     if args.format == "csv":
         if args.kloppy_arg:
             raise UsageError("--kloppy-arg needs a --format kloppy-...")
@@ -62,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         track = read_kloppy(args.tracking, args.format.removeprefix("kloppy-"), args.ground_level, **_arguments(args.kloppy_arg))
     read_time = time.perf_counter() - began
     segmentation = segment(track)
-    rows, results = fit_flights(track, segmentation.flights, noise=args.noise)
+    rows, results = fit_flights(track, segmentation.flights, scenario, noise=args.noise)
     out = Path(args.out)
     written = write_table(rows, out / "kicks")
     if not args.no_plot:
