@@ -180,6 +180,7 @@ def main() -> None:
             _, wall, cpu = timed(physics.run, x_physics, p_physics, phases, None, None, args.threads)
             best = (min(best[0], wall), min(best[1], cpu))
         quadratic_rate = quadratic_rate or args.kicks / best[1]
+        simulate_batch(v0[:10], theta[:10], beta[:10], spin[:10] if spinning else None, air=air)  # its launch map
         _, whole, _ = timed(simulate_batch, v0, theta, beta, spin if spinning else None, air=air, threads=args.threads)
         print(f"  {label:52} {args.kicks / best[0]:12,.0f}   {args.kicks / best[1]:14,.0f}   "
               f"{args.kicks / best[1] / quadratic_rate:8.3f}   {args.kicks / whole:12,.0f}")

@@ -3,7 +3,7 @@
  * Included at the end of the translation unit that soccer_casadi/batch/codegen.py
  * generates for one model, so gcc inlines the model into the loop; that unit
  * provides the generated Runge-Kutta steps and dispatch (sc_advance, sc_guards,
- * sc_jet, sc_kinks, sc_rhs, sc_reset, sc_lanes_adv), the tables sc_dense, sc_n_kinks and
+ * sc_jet, sc_kinks, sc_rhs, sc_reset, sc_lanes_adv, and the launch map sc_launch), the tables sc_dense, sc_n_kinks and
  * sc_laned, SC_NP, SC_MAX_KINKS, SC_SZ_W and SC_LANES, and includes soccer_automaton.h (phase and kind codes,
  * guards per phase), and includes the shared event engine soccer_events.c just
  * before this file, which finds the guard crossings (soccer_events.h).
@@ -623,6 +623,30 @@ SC_EXPORT int sc_batch(long n, const double* x0, const int* phase0, const double
     for (long b = 0; b < n_blocks; ++b) {
       long i0 = b * SC_BLOCK, i1 = i0 + SC_BLOCK < n ? i0 + SC_BLOCK : n;
       sc_run_block(&a, i0, i1, lanes);
+    }
+  }
+  return 0;
+}
+
+/* the model's launch map for n kicks: kick (v0, theta, beta, spin) and position rows, each
+   with its stride (0: one row for all), into x0 (n x 9), the effective parameters (n x SC_NP,
+   or NULL if they are p's) and the phase codes (NaN: an impossible start) */
+SC_EXPORT int sc_launch_batch(long n, const double* kicks, long kick_stride, const double* positions,
+                              long position_stride, const double* p, long p_stride, double* x0, double* p_effective,
+                              double* phase0, int n_threads) {
+#ifdef _OPENMP
+  if (n_threads > 0) omp_set_num_threads(n_threads);
+  #pragma omp parallel
+#endif
+  {
+    double w[SC_SZ_W], unused[SC_NP];
+#ifdef _OPENMP
+    #pragma omp for schedule(static)
+#endif
+    for (long i = 0; i < n; ++i) {
+      const double* arg[3] = {kicks + kick_stride * i, positions + position_stride * i, p + p_stride * i};
+      double* res[3] = {x0 + SC_NX * i, p_effective ? p_effective + SC_NP * i : unused, phase0 + i};
+      sc_launch(arg, res, 0, w, 0);
     }
   }
   return 0;

@@ -23,6 +23,10 @@ turned into C by :class:`casadi.CodeGenerator`:
     guard's value, rate and second rate: the end data of the quintic Hermite
     interpolant of a step (its dense output).
 
+``sc_launch(kick, position, p) -> (x0, p_effective, phase0)``
+    The model's launch map (:class:`soccer_casadi.model.launch.LaunchMap`): the
+    kernel's ``sc_launch_batch`` maps it over many kicks.
+
 The hand-written event loop ``fmu/soccer_batch.c`` is included at the end of
 the same translation unit, after small dispatch functions generated here, so
 gcc inlines the model into the loop; the unit includes the model's generated
@@ -390,7 +394,10 @@ def generate_source(model: HybridModel, tableau: Tableau = RK6, lanes: bool = Tr
     """
     functions = {ph: phase_functions(model, pm, tableau) for ph, pm in model.phases.items() if ph != Phase.REST}
     generator = ca.CodeGenerator(KERNEL_NAME, {"with_header": False, "casadi_real": "double"})
-    work = 0
+    launch = model.launch.function
+    launch = ca.Function("sc_launch", launch.sx_in(), launch.call(launch.sx_in()))
+    work = launch.sz_w()
+    generator.add(launch)
     for phase_set in functions.values():
         for function in phase_set:
             generator.add(function)
