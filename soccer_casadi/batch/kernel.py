@@ -230,11 +230,13 @@ def kernel_source(scenario: Scenario, method: str, lanes: bool = True) -> dict[s
 
 
 @lru_cache(maxsize=32)
-def _kernel_function(scenario: Scenario, method: str, lanes: bool):
+def _kernel_functions(scenario: Scenario, method: str, lanes: bool):
+    """The compiled kernel's entry points ``sc_batch`` and ``sc_launch_batch``."""
     library = load_library(str(compiled_library(kernel_source(scenario, method, lanes))))
-    function = library.sc_batch
-    function.restype = ctypes.c_int
-    return function
+    functions = library.sc_batch, library.sc_launch_batch
+    for function in functions:
+        function.restype = ctypes.c_int
+    return functions
 
 
 def _pointer(array: np.ndarray | None, ctype) -> ctypes.c_void_p:
@@ -388,7 +390,7 @@ class BatchKernel:
         structure = replace(scenario, settings=Settings())
         self.model = model_of(structure)
         self.steps = steps or StepSizes()
-        self._function = _kernel_function(structure, self.steps.method, bool(lanes))
+        self._function, self._launch_function = _kernel_functions(structure, self.steps.method, bool(lanes))
 
     def parameter_matrix(self, n: int, overrides: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
         """(N, n_p) parameter vectors: nominal values with per-kick overrides (SI, layout names)."""
@@ -543,6 +545,51 @@ class BatchKernel:
                        plane_t=crossings[:, :, 0] if planes is not None else None,
                        plane_position=crossings[:, :, 1:4] if planes is not None else None)
 
+    def launch(self, kicks: np.ndarray, positions: np.ndarray, p: np.ndarray, first: int = 0,
+               total: int | None = None, threads: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The model's launch map over N kicks, compiled: as ``model.launch.many`` (same values, same errors).
+
+        Parameters
+        ----------
+        kicks : numpy.ndarray
+            (N, 6) launch inputs (v0 m/s, theta and beta deg, spin rad/s).
+        positions : numpy.ndarray
+            (N, 3) or one broadcast row of initial ball centres (m).
+        p : numpy.ndarray
+            (N, n_p) or (1, n_p) parameter vectors (SI).
+        first, total : int
+            Index of the first kick among all, and their number (default N): the
+            error message names a kick by them.
+        threads : int, optional
+            OpenMP threads (default every core).
+
+        Returns
+        -------
+        x0, p_effective, phase0 : numpy.ndarray
+            (N, 9), (N, n_p) or ``p``, (N,) int32.
+        """
+        n = kicks.shape[0]
+        kicks = np.ascontiguousarray(kicks, dtype=float)
+        positions = positions[:1] if positions.strides[0] == 0 else np.ascontiguousarray(positions, dtype=float)
+        kick_phase = self.model.launch.has_kick_phase
+        x0, phase0 = np.empty((n, NX)), np.empty(n)
+        p_effective = np.empty((n, p.shape[1])) if kick_phase else None
+        dbl, long = ctypes.c_double, ctypes.c_long
+        self._launch_function(
+            long(n), _pointer(kicks, dbl), long(kicks.shape[1]), _pointer(np.ascontiguousarray(positions), dbl),
+            long(0 if positions.shape[0] == 1 else 3), _pointer(p, dbl), long(0 if p.shape[0] == 1 else p.shape[1]),
+            _pointer(x0, dbl), _pointer(p_effective, dbl), _pointer(phase0, dbl), ctypes.c_int(threads or 0),
+        )
+        bad = np.flatnonzero(~np.isfinite(phase0))
+        if bad.size:  # the launch map's own message, for that kick
+            i = int(bad[0])
+            try:
+                self.model.launch.many(kicks[i:i + 1], positions[min(i, positions.shape[0] - 1)][None],
+                                       p[min(i, p.shape[0] - 1)][None])
+            except ParameterError as error:
+                raise ParameterError(re.sub(r"^kick 0 \(of 1\)", f"kick {first + i} (of {total or n})", str(error))) from None
+        return x0, p_effective if kick_phase else p, phase0.astype(np.int32)
+
     def initial_phases(self, x0: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
         """(N,) initial phase codes of given states by the model's launch map, mapped over the kicks.
 
@@ -645,10 +692,7 @@ def simulate_batch(
     def launched(i0: int, i1: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         launch = np.column_stack([v0[i0:i1], theta[i0:i1], beta[i0:i1], omega[i0:i1]])
         check_parameters(specs, launch, labels, first=i0)
-        try:
-            return kernel.model.launch.many(launch, np.ascontiguousarray(start[i0:i1]), p[i0:i1] if p.shape[0] > 1 else p)
-        except ParameterError as error:  # name the kick by its index among all N
-            raise ParameterError(re.sub(r"^kick (\d+) \(of \d+\)", lambda m: f"kick {i0 + int(m[1])} (of {n})",
-                                        str(error))) from None
+        return kernel.launch(launch, start[i0:i1], p[i0:i1] if p.shape[0] > 1 else p, first=i0, total=n,
+                             threads=threads)
 
     return kernel._stream(n, launched, kernel._step_table(p), scenario.settings.t_end, dt, threads, planes, outputs)
