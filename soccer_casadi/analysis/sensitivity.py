@@ -471,11 +471,7 @@ class SensitivityAnalysis:
         self.inputs = InputMap(self.model, parameters)
         self.simulator = Simulator(self.model, rtol=settings.rtol, atol=settings.atol)
         self.tolerance = tolerance
-        self._flows = {
-            phase: PhaseSensitivity.of(self.model, pm, tolerance, len(self.inputs.names))
-            for phase, pm in self.model.phases.items()
-            if phase != Phase.REST
-        }
+        self._flows: dict[Phase, PhaseSensitivity] = {}
         x0, p = self.inputs.model_inputs(self.inputs.nominal)
         self.trajectory = self.simulate(self.inputs.nominal)
         names = tuple(outputs) if outputs is not None else default_outputs(self.trajectory)
@@ -493,6 +489,15 @@ class SensitivityAnalysis:
                 self._plane_segments[request.name] = (self._segment_at(t_cross), t_cross)
 
     # -- numeric side ----------------------------------------------------------
+    def _flow(self, phase: Phase) -> PhaseSensitivity:
+        """The shared :class:`PhaseSensitivity` of a phase the kick passes through, built on first use."""
+        found = self._flows.get(phase)
+        if found is None:
+            found = self._flows[phase] = PhaseSensitivity.of(
+                self.model, self.model.phases[phase], self.tolerance, len(self.inputs.names)
+            )
+        return found
+
     def simulate(self, u: Sequence[float]) -> Trajectory:
         """Re-simulate the kick with parameter values ``u`` (units of ``inputs.units``)."""
         x0, p = self.inputs.model_inputs(u)
@@ -547,7 +552,7 @@ class SensitivityAnalysis:
         i = int(sign_change[0])
         t0, x0 = float(trajectory.t[i]), trajectory.state[i]
         p = np.asarray([trajectory.parameters[n] for n in self.model.layout.names])
-        flow = self._flows[Phase(int(trajectory.phase[i]))]
+        flow = self._flow(Phase(int(trajectory.phase[i])))
 
         def offset_at(tau: float) -> tuple[float, float]:
             x = flow.advance(x0, p, t0, tau)
@@ -616,7 +621,7 @@ class SensitivityAnalysis:
         events: list[_Point] = []
         planes: dict[str, _Point] = {}
         for k, seg in enumerate(self.segments[: self._last_segment() + 1]):
-            flow = self._flows[seg.phase]
+            flow = self._flow(seg.phase)
             for request in self.requests:
                 if request.kind == "plane" and self._plane_segments[request.name][0] == k:
                     axis = "xyz".index(request.axis)
@@ -762,8 +767,8 @@ class PhaseSensitivity:
         }
         dae = {"t": tau, "x": x, "p": ca.vertcat(p, t0, h), "ode": ode}
         self.phase = pm.phase
-        self._flow = ca.integrator(f"flow_{name}", "cvodes", dae, 0.0, 1.0, options)
-        forward = self._flow.forward(directions)
+        self._integrator = ca.integrator(f"flow_{name}", "cvodes", dae, 0.0, 1.0, options)
+        forward = self._integrator.forward(directions)
         (inner,) = forward.get_function()
         self._sweep = forward.get_function(inner)
         if self._sweep.size_in("x0") != (NX, directions + 1):
@@ -802,7 +807,7 @@ class PhaseSensitivity:
         if h == 0.0:
             return np.asarray(x, float)
         try:
-            xf = self._flow(x0=x, p=np.concatenate([p, [t0, h]]))["xf"]
+            xf = self._integrator(x0=x, p=np.concatenate([p, [t0, h]]))["xf"]
         except RuntimeError as failure:
             raise SimulationError(f"the {self.phase.name.lower()} integrator failed at t = {t0:.6g} s") from failure
         return np.asarray(xf, float).reshape(-1)
