@@ -169,3 +169,65 @@ def flight_figure(trajectory, target, obstacles, title: str, path: str | Path, r
     fig.suptitle(title)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def route_figure(solution, goal, path: str | Path, radius: float, title: str) -> Path:
+    """Side view along the pass and top view of a routed kick's exact re-simulation, by phase.
+
+    Parameters
+    ----------
+    solution : RouteSolution
+        Its exact re-simulation (``solution.trajectory``) is drawn, each phase in its own
+        colour, touchdowns marked, up to the arrival (or the rest).
+    goal : sequence of float
+        Target or rest spot (m).
+    path : str or Path
+        PNG file to write.
+    radius : float
+        Ball radius (m): heights are drawn above the ground (y + r).
+    title : str
+
+    Returns
+    -------
+    Path
+    """
+    from soccer_casadi.model.components import Phase
+
+    traj = solution.trajectory
+    keep = traj.t <= solution.arrival_time + 1e-9
+    t, position, phase = traj.t[keep], traj.position[keep], traj.phase[keep]
+    start = position[0]
+    along = np.asarray(goal, float) - start
+    along[1] = 0.0
+    along /= max(np.linalg.norm(along), 1e-12)
+    distance = (position - start) @ along
+    fig, (side, top) = plt.subplots(2, 1, figsize=(10, 7))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, code in enumerate(sorted(set(int(c) for c in phase))):
+        name = Phase(code).name.lower()
+        mask = np.where(phase == code, 1.0, np.nan)
+        side.plot(distance * mask, (position[:, 1] + radius) * mask, color=colours[k % len(colours)], lw=2, label=name)
+        top.plot(position[:, 0] * mask, position[:, 2] * mask, color=colours[k % len(colours)], lw=2, label=name)
+    touchdowns = [e for e in traj.events_of("touchdown") if e.t <= solution.arrival_time + 1e-9]
+    if touchdowns:
+        at = np.array([e.position for e in touchdowns])
+        side.plot((at - start) @ along, at[:, 1] + radius, "v", color="k", label="touchdown")
+        top.plot(at[:, 0], at[:, 2], "v", color="k")
+    goal_distance = (np.asarray(goal, float) - start) @ along
+    side.plot([goal_distance], [goal[1] + radius], "*", color="k", ms=14, label="target")
+    side.axhline(0.0, color="0.4", lw=1)
+    side.set_xlabel("distance along the pass (m)")
+    side.set_ylabel("height of the centre above the ground (m)")
+    side.legend(fontsize=8)
+    draw_pitch(top, LAWS_OF_THE_GAME, start[0] - 10.0, start[2])
+    top.plot([goal[0]], [goal[2]], "*", color="k", ms=14)
+    span = np.concatenate([position[:, 0], [goal[0]]])
+    across = np.concatenate([position[:, 2], [goal[2]]])
+    top.set(xlim=(span.min() - 3, span.max() + 3), ylim=(across.min() - 3, across.max() + 3))
+    top.set_xlabel("x along the pitch (m)")
+    top.set_ylabel("z across (m)")
+    top.invert_yaxis()
+    top.legend(fontsize=8, loc="best")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return save_figure(fig, path)

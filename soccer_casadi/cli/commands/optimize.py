@@ -11,6 +11,7 @@ from soccer_casadi.cli.options import add_physics_options, parse_numbers, scenar
 from soccer_casadi.optimal.problem import KickBounds, TargetProblem
 from soccer_casadi.optimal.freekick import FREEKICK_BOUNDS, KEEPER_HEIGHT, ROUTES, WALL_DISTANCE, WALL_HEIGHT, WALL_WIDTH, solve_free_kick
 from soccer_casadi.optimal.passing import DEFAULT_MAX_FORCE, KickForceProblem, with_contact_time
+from soccer_casadi.optimal.routes import ROUTES as PATH_ROUTES, RouteProblem, solve_route
 from soccer_casadi.optimal.transcription import NLP_SOLVERS, MultipleShooting, SingleShooting, Transcription
 
 NAME = "optimize"
@@ -68,6 +69,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     )
     target.add_argument("--objective", default="speed", choices=("speed", "impulse", "time"), help="what to minimise")
     target.add_argument("--plot", metavar="FILE.png", help="write side and top views of the kick")
+    _route_refusal(target, "a target has no arrival time; use soccer optimize pass --route ROUTE --to X,Y,Z --time T")
     _kick_bounds_options(target, KickBounds())
     _common(target, "15,35,55")
     target.set_defaults(solve_problem=_target)
@@ -83,17 +85,34 @@ def register(parser: argparse.ArgumentParser) -> None:
     free.add_argument("--objective", choices=("keeper", "time"), help="farthest from the keeper (default with --keeper) or fastest")
     free.add_argument("--routes", default=",".join(ROUTES), help="ways past the wall to try: over,left,right")
     free.add_argument("--plot", metavar="FILE.png", help="write a figure of the wall, the goal and the kick")
+    _route_refusal(free, "a free kick goes over or around the wall through the air; --routes picks the way past the wall")
     _kick_bounds_options(free, FREEKICK_BOUNDS)
     _common(free, "12,22")
     free.set_defaults(solve_problem=_freekick)
 
-    kick = sub.add_parser("pass", help="the paper's inverse question: the kick force P that lands the ball at a point at a time")
-    kick.add_argument("--to", required=True, metavar="X,Y,Z", help="point the ball's centre must reach (m)")
-    kick.add_argument("--time", type=float, required=True, help="arrival time from the start of the kick (s)")
+    kick = sub.add_parser("pass", help="a pass to a point at a time, through the air (the paper's kick force), along the ground or bouncing")
+    kick.add_argument("--to", metavar="X,Y,Z", help="point the ball's centre must reach (m)")
+    kick.add_argument("--time", type=float, help="arrival time from the start of the kick (s)")
     kick.add_argument("--plot", metavar="FILE.png", help="write side and top views of the pass")
-    kick.add_argument("--max-force", type=float, default=DEFAULT_MAX_FORCE, help=f"bound on |P| (N, default {DEFAULT_MAX_FORCE:g})")
+    kick.add_argument("--max-force", type=float, default=DEFAULT_MAX_FORCE, help=f"route air: bound on |P| (N, default {DEFAULT_MAX_FORCE:g})")
+    routes = kick.add_argument_group("routes (through the ground phases)")
+    routes.add_argument(
+        "--route", default="air", choices=(*PATH_ROUTES, "auto"),
+        help="air (default: the paper's kick-force pass, no touchdown), ground (skids and rolls, arrives rolling), "
+             "bounce (touches down first), auto (the cheapest feasible of the three by launch speed)",
+    )
+    routes.add_argument("--bounces", type=int, help="route bounce: exactly N touchdowns before the arrival")
+    routes.add_argument("--arrive-speed", type=float, metavar="S", help="routes: at most S m/s at the arrival")
+    routes.add_argument("--stop-at", metavar="X,Z", help="routes: the ball comes to rest at (X, 0, Z) instead of --to/--time")
+    _kick_bounds_options(kick, KickBounds())
     _common(kick, None)
     kick.set_defaults(solve_problem=_pass)
+
+
+def _route_refusal(parser: argparse.ArgumentParser, reason: str) -> None:
+    """A ``--route`` option that takes ``air`` only, and says why in one line otherwise."""
+    parser.add_argument("--route", default="air", help=f"air only: {reason}")
+    parser.set_defaults(route_refusal=reason)
 
 
 def _refuse_decided(args: argparse.Namespace) -> None:
@@ -172,10 +191,71 @@ def _freekick(args: argparse.Namespace, scenario):
 
 
 def _pass(args: argparse.Namespace, scenario):
-    problem = KickForceProblem(
-        with_contact_time(scenario, args.kick_duration), parse_numbers(args.to, 3, "--to"), args.time, args.max_force
-    )
-    return problem, problem.solve(method=_method(args), verbose=args.verbose)
+    if args.route == "air":
+        _refuse_route_options(args)
+        if args.to is None or args.time is None:
+            raise UsageError("optimize pass needs --to X,Y,Z and --time T")
+        problem = KickForceProblem(
+            with_contact_time(scenario, args.kick_duration), parse_numbers(args.to, 3, "--to"), args.time, args.max_force
+        )
+        return problem, problem.solve(method=_method(args), verbose=args.verbose)
+    if args.kick_duration:
+        raise UsageError("--kick-duration applies to --route air (the kick-force pass); the other routes launch the ball "
+                         "with the kick's speed and angles")
+    if args.bounces is not None and args.route != "bounce":
+        raise UsageError(f"--bounces applies to --route bounce (exactly N touchdowns), not to --route {args.route}")
+    if args.bounces is not None and args.bounces < 1:
+        raise UsageError(f"--bounces must be >= 1 (a bounce route touches down at least once), got {args.bounces}")
+    goal: dict = {}
+    if args.stop_at is not None:
+        if args.to is not None or args.time is not None:
+            raise UsageError("--stop-at replaces --to and --time: give one or the other")
+        goal["stop_at"] = parse_numbers(args.stop_at, 2, "--stop-at")
+    elif args.to is None or args.time is None:
+        raise UsageError(f"--route {args.route} needs --to X,Y,Z and --time T, or --stop-at X,Z")
+    else:
+        goal.update(target=parse_numbers(args.to, 3, "--to"), arrival_time=args.time)
+    if args.route == "auto" and args.bounces is not None:
+        raise UsageError("--bounces applies to --route bounce, not to auto")
+    if not scenario.ground.enabled:
+        raise UsageError(f"--route {args.route} needs a ground: --ground grass, turf or rigid")
+    options = dict(goal, arrive_speed=args.arrive_speed, bounds=_bounds(args))
+    if args.route == "auto":
+        solution = solve_route(scenario, "auto", **options)
+    else:
+        solution = RouteProblem(scenario, args.route, bounces=args.bounces, **options).solve()
+    return _RouteFigure(scenario, goal), solution
+
+
+class _RouteFigure:
+    """What ``run`` needs of a routed pass's problem: its figure."""
+
+    def __init__(self, scenario, goal: dict) -> None:
+        self.radius = scenario.ball.radius
+        stop = goal.get("stop_at")
+        self.goal = goal["target"] if stop is None else (stop[0], 0.0, stop[1])
+
+    def figure(self, solution, path: str) -> None:
+        """Write the side and top views of the pass with its bounces and rolling stretch."""
+        from soccer_casadi.plots.optimal import route_figure
+
+        kick = solution.kick_dict()
+        title = (f"{solution.route} pass: v0 = {kick['v0']:.2f} m/s, theta = {kick['theta']:.2f} deg, "
+                 f"beta = {kick['beta']:.2f} deg, arrival {solution.arrival_time:.3f} s")
+        route_figure(solution, self.goal, path, self.radius, title)
+
+
+def _refuse_route_options(args: argparse.Namespace) -> None:
+    """The route options have no use with --route air (the kick-force pass)."""
+    given = [option for attr, option in (("bounces", "--bounces"), ("arrive_speed", "--arrive-speed"), ("stop_at", "--stop-at"))
+             if getattr(args, attr) is not None]
+    defaults = KickBounds()
+    if (args.max_speed, args.max_spin, args.theta_range, args.beta_range) != (
+        defaults.max_speed, defaults.max_spin, ",".join(f"{v:g}" for v in defaults.theta_deg),
+        ",".join(f"{v:g}" for v in defaults.beta_deg)):
+        given.append("the kick bounds")
+    if given:
+        raise UsageError(f"{', '.join(given)} apply to --route ground, bounce or auto; --route air is the kick-force pass")
 
 
 def _human(result: dict) -> str:
@@ -187,6 +267,8 @@ def _human(result: dict) -> str:
             f"force     |P| = {force['magnitude']:.3f} N  theta = {force['theta']:.4f} deg  beta = {force['beta']:.4f} deg"
             f"  for dt = {force['contact_time']:g} s  (P = {', '.join(f'{v:.3f}' for v in force['P'])} N)"
         )
+    if "route" in result and "modes" in result:
+        lines.append(f"route     {result['route']}: {' '.join(result['modes'])}")
     lines += [
         f"kick      v0 = {kick['v0']:.4f} m/s  theta = {kick['theta']:.4f} deg  beta = {kick['beta']:.4f} deg"
         f"  spin = ({', '.join(f'{w:.3f}' for w in kick['spin'])}) rad/s",
@@ -195,7 +277,8 @@ def _human(result: dict) -> str:
         f"solver    {result['solver']['status']}, {result['solver']['iterations']} iterations, {result['solver']['time_s'] * 1e3:.1f} ms",
     ]
     for name, check in result["verified"].items():
-        details = ", ".join(f"{k} {v:.6g}" for k, v in check.items() if k != "holds")
+        details = ", ".join(f"{k} {v:.6g}" if isinstance(v, (int, float)) else f"{k} {v}"
+                            for k, v in check.items() if k != "holds")
         lines.append(f"verified  {name}: {'holds' if check['holds'] else 'VIOLATED'} ({details})")
     lines += [f"note      {note}" for note in result["notes"]]
     if not result["feasible"]:
@@ -206,8 +289,16 @@ def _human(result: dict) -> str:
 def run(args: argparse.Namespace) -> int:
     """Solve and print; exit status 0 when solved and verified, 1 when infeasible or unsolved."""
     _refuse_decided(args)
+    refusal = getattr(args, "route_refusal", None)
+    if refusal is not None and args.route != "air":
+        raise UsageError(f"--route {args.route} is not offered here: {refusal}")
     scenario = scenario_from_args(args)
     problem, solution = args.solve_problem(args, scenario)
+    if solution is None:
+        message = f"no kick of the batch kernel's grid follows route {args.route} to this goal"
+        print(json.dumps({"route": args.route, "feasible": False, "notes": [message]}) if args.json
+              else f"result    INFEASIBLE: {message}")
+        return 1
     if getattr(args, "plot", None):
         problem.figure(solution, args.plot)
     result = solution.as_dict()

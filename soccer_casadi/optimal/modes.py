@@ -1,0 +1,131 @@
+"""The mode sequence of a kick: its legs (phase, ending guard) read off an exact-event simulation.
+
+A hybrid trajectory is a sequence of *legs*: a phase of the model, entered at
+one switching event and left at the next. :func:`mode_sequence` reads the
+legs of a :class:`~soccer_casadi.simulation.trajectory.Trajectory` up to an
+arrival time (or to its rest event) from its event list, and names each
+leg's ending guard by its index in ``model.phases[phase].guards`` — the guard
+of the leg's phase that is zero at the event and whose reset leads to the
+phase after it (CONTACT has two lift-off guards; a touchdown straight into
+ROLL is a ``rolling`` event). Nothing here knows the list of phases or event
+kinds: a phase added to the model (a sticking sub-phase of contact, say)
+appears as legs of its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from soccer_casadi.model.components import Phase
+from soccer_casadi.model.hybrid import HybridModel
+from soccer_casadi.simulation.trajectory import Event, Trajectory
+
+#: A switching event this close (s) before the arrival time is the arrival itself (a target on the
+#: ground is reached at a touchdown), not a leg boundary before it.
+ARRIVAL_EVENT_TIME = 1e-3
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One leg of a mode sequence.
+
+    Attributes
+    ----------
+    phase : Phase
+        The model's phase during the leg.
+    guard : int or None
+        Index of the guard (in ``model.phases[phase].guards``) that ends the
+        leg; ``None`` for a last leg that ends at the arrival time.
+    kind : str
+        Event kind at the end (``"arrival"`` for a leg ending at the arrival time).
+    duration : float
+        The leg's duration in the trajectory it was read from (s).
+    """
+
+    phase: Phase
+    guard: int | None
+    kind: str
+    duration: float
+
+    def label(self) -> str:
+        """``phase->kind``, e.g. ``flight->touchdown``."""
+        return f"{self.phase.name.lower()}->{self.kind}"
+
+
+def switching_events(model: HybridModel, trajectory: Trajectory, before: float | None = None) -> list[Event]:
+    """The events of ``trajectory`` that switch (not a passive mark such as the apex), before ``before`` (s).
+
+    An event switches if the phase changes, or if a switching guard of its phase has its kind
+    (the automaton's ``switching`` flag).
+    """
+    table = model.automaton
+
+    def switches(event: Event) -> bool:
+        if event.phase_after is None or event.phase_after != event.phase_before:
+            return True
+        return any(g.switching for g in table.guards[event.phase_before] if g.kind == event.kind)
+
+    events = [e for e in trajectory.events if switches(e)]
+    if before is not None:
+        events = [e for e in events if e.t < before - ARRIVAL_EVENT_TIME]
+    return events
+
+
+def ending_guard(model: HybridModel, event: Event, p: np.ndarray) -> int:
+    """Index of the guard of ``event.phase_before`` that fired ``event``.
+
+    The guard whose reset leads to ``event.phase_after`` and whose value at the
+    event's state is closest to zero (its name the event's kind if any guard
+    has that name, since a touchdown into ROLL is reported as ``rolling``).
+    """
+    pm = model.phases[event.phase_before]
+    x = np.concatenate([event.position, event.velocity, event.spin])
+    after = float(event.phase_after) if event.phase_after is not None else None
+    best, best_value = None, np.inf
+    for j, guard in enumerate(pm.guards):
+        if not guard.switching:
+            continue
+        _, code = guard.reset(event.t, x, p)
+        if after is not None and float(code) != after:
+            continue
+        value = abs(float(guard.value(event.t, x, p)))
+        named = guard.name == event.kind
+        score = value * (0.5 if named else 1.0)
+        if score < best_value:
+            best, best_value = j, score
+    if best is None:
+        raise ValueError(f"no guard of {event.phase_before.name} leads to {event.phase_after} at t = {event.t:g} s")
+    return best
+
+
+def mode_sequence(
+    model: HybridModel, trajectory: Trajectory, p: np.ndarray, arrival: float | None = None
+) -> list[Leg]:
+    """The legs of ``trajectory`` up to the arrival time ``arrival`` (s), or up to its rest event (None).
+
+    With ``arrival`` the last leg ends at that time (guard ``None``); without,
+    the trajectory must come to rest and the last leg ends at the rest event.
+    """
+    legs: list[Leg] = []
+    phase = Phase(int(trajectory.phase[0]))
+    t = 0.0
+    for event in switching_events(model, trajectory, arrival):
+        legs.append(Leg(phase, ending_guard(model, event, p), event.kind, event.t - t))
+        t = event.t
+        if event.phase_after is None:
+            break
+        phase = event.phase_after
+        if arrival is None and phase == Phase.REST:
+            return legs
+    if arrival is None:
+        raise ValueError("the trajectory does not come to rest")
+    legs.append(Leg(phase, None, "arrival", arrival - t))
+    return legs
+
+
+def labels(legs: Sequence[Leg]) -> list[str]:
+    """The legs as ``phase->kind`` strings (the JSON's mode sequence)."""
+    return [leg.label() for leg in legs]
