@@ -31,10 +31,15 @@ or a dribble, counted but not fitted. A flight starts on the ground (a kick) or
 in the air (a volley, a header, a bounce) and ends at a touchdown (height near
 the ground) or a contact in the air.
 
-Without heights (a ground-projected track) a roll cannot be told from a low
-flight: every fast stretch is fitted as a flight from the ground to a
-touchdown, and rolls show up as implausible fits (a drag scale at its lower
-bound: rolling decelerates less than flying), flagged, not trusted.
+Without heights (a ground-projected track) a roll cannot in general be told
+from a low flight. Each fast stretch is taken for a flight from the ground to a
+touchdown unless it decelerates significantly more than drag can slow any ball
+flying that long at that speed (:func:`roll_test`: rolling resistance), and the
+decision says which evidence it rests on: a roll by its deceleration, a flight
+that ends in a bounce (the ball keeps its direction and loses speed: a
+touchdown), or a flight by default, "a ground track cannot rule out a roll".
+Every stretch's decision and its numbers are in :attr:`Segmentation.stretches`
+and, for the fitted ones, in the kick table's ``decision`` column.
 
 Every flight is fitted by :class:`~soccer_casadi.analysis.fitting.TrajectoryFit`
 on one shared model (:func:`~soccer_casadi.analysis.fitting.fit_model`), so the
@@ -55,9 +60,9 @@ from typing import Sequence
 
 import numpy as np
 
-from soccer_casadi.analysis.fitting import DEFAULT_NOISE, GROUND_START_HEIGHT, Observations, TrajectoryFit, fit_model
+from soccer_casadi.analysis.fitting import DEFAULT_NOISE, DRAG_CD_RANGE, GROUND_START_HEIGHT, Observations, TrajectoryFit, fit_model
 from soccer_casadi.errors import InputError, InputFileError
-from soccer_casadi.model.params import Ground, Scenario
+from soccer_casadi.model.params import Ground, ParameterError, Scenario
 
 #: Samples on each side of a boundary for the velocity estimates.
 WINDOW = 5
@@ -79,6 +84,8 @@ MIN_FLIGHT_SAMPLES = 10
 MIN_APEX = 0.5
 #: Least mean speed (m/s) of a flight.
 MIN_FLIGHT_SPEED = 4.0
+#: A 2D stretch is a roll when it decelerates more than drag can slow a flying ball by this many standard errors.
+ROLL_SIGMAS = 3.0
 #: A bounce turns the horizontal velocity by less than this (degrees) ...
 BOUNCE_TURN = 20.0
 #: ... and speeds it up by less than this (m/s): ground friction only slows the ball.
@@ -88,22 +95,25 @@ BOUNCE_SPEEDUP = 0.5
 TRIM_RUN = 2
 #: At most this many trim-and-refit passes per flight.
 TRIM_PASSES = 3
-#: Kloppy providers and the argument of their loader that the tracking file is.
+#: Kloppy providers: the loader of their tracking data and its argument that the tracking file is
+#: (kloppy 3.19: ``sportec.load`` and ``statsperform.load`` read events, not tracking).
 KLOPPY_PROVIDERS = {
-    "hawkeye": "ball_feeds",
-    "tracab": "raw_data",
-    "skillcorner": "raw_data",
-    "secondspectrum": "raw_data",
-    "sportec": "raw_data",
-    "signality": "raw_data_feeds",
-    "pff": "raw_data",
-    "statsperform": "raw_data",
+    "hawkeye": ("load", "ball_feeds"),
+    "tracab": ("load", "raw_data"),
+    "skillcorner": ("load", "raw_data"),
+    "secondspectrum": ("load", "raw_data"),
+    "sportec": ("load_tracking", "raw_data"),
+    "signality": ("load", "raw_data_feeds"),
+    "pff": ("load_tracking", "raw_data"),
+    "statsperform": ("load_tracking", "ma25_data"),
+    "metrica": ("load_tracking_epts", "raw_data"),
 }
 #: Columns of the kick table, in order (units in the README).
 KICK_COLUMNS = (
     "kick", "event", "period", "t_kick", "x", "z", "start", "v0", "v0_se", "theta", "theta_se", "beta", "beta_se",
-    "wx", "wy", "wz", "drag_scale", "drag_scale_se", "landing_t", "landing_x", "landing_z", "end", "samples",
-    "dimension", "residual_rms_m", "outliers", "quality", "reasons", "fit_time_s",
+    "wx", "wx_se", "wy", "wy_se", "wz", "wz_se", "drag_scale", "drag_scale_se", "landing_t", "landing_x", "landing_z",
+    "end", "samples", "dimension", "residual_rms_m", "outliers", "not_identifiable", "decision", "quality", "reasons",
+    "fit_time_s",
 )  # fmt: skip
 
 
@@ -181,13 +191,14 @@ def read_kloppy(path: str | Path, provider: str, ground_level: float = 0.0, **ar
         if not sibling.exists():
             raise InputFileError(f"Hawk-Eye needs the player file too: give --kloppy-arg player_centroid_feeds=FILE (no {sibling.name})")
         arguments["player_centroid_feeds"] = str(sibling)
-    load = getattr(module, "load", None) or getattr(module, "load_tracking")
+    loader, argument = KLOPPY_PROVIDERS[provider]
+    load = getattr(module, loader)
     # kloppy 3.19 leaves its spooled temporary files to the garbage collector (a ResourceWarning
     # each): collected here, inside the filter, so the caller's warning filters do not see them.
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ResourceWarning)
         try:
-            dataset = load(**{KLOPPY_PROVIDERS[provider]: str(path)}, **arguments)
+            dataset = load(**{argument: str(path)}, **arguments)
             dataset = dataset.transform(to_coordinate_system="secondspectrum")
         except (ValueError, KeyError, TypeError, OSError) as error:
             raise InputFileError(f"kloppy could not read {path.name} as {provider}: {error}") from None
@@ -229,6 +240,8 @@ class Flight:
         What starts it: ``"kick"`` (any player contact) or ``"bounce"`` (the
         previous flight touched down there and the ball kept its horizontal
         direction within :data:`BOUNCE_TURN` without speeding up).
+    reason : str
+        Why the segmenter took the stretch for a flight (:class:`Stretch`).
     """
 
     first: int
@@ -238,6 +251,28 @@ class Flight:
     start: str
     end: str
     event: str
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Stretch:
+    """What the segmenter decided about one stretch between two contacts, and why.
+
+    Attributes
+    ----------
+    first, last : int
+        Indices of its first and last samples in the track.
+    kind : str
+        ``"flight"`` (fitted), ``"roll"`` (rolling or dribbled: not fitted) or
+        ``"short"`` (too few samples or too slow to say; not fitted).
+    reason : str
+        The evidence, with its numbers.
+    """
+
+    first: int
+    last: int
+    kind: str
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -251,11 +286,14 @@ class Segmentation:
     flights : list of Flight
     rolls : int
         Stretches between contacts that are not flights (rolls, dribbles, short pieces).
+    stretches : list of Stretch
+        Every stretch, flight or not, with the decision and its reason.
     """
 
     contacts: np.ndarray
     flights: list[Flight]
     rolls: int
+    stretches: list[Stretch]
 
 
 def _running_median(values: np.ndarray) -> np.ndarray:
@@ -343,16 +381,22 @@ def _bounce(before: np.ndarray, after: np.ndarray) -> bool:
     return turn < BOUNCE_TURN and speed_out <= speed_in + BOUNCE_SPEEDUP
 
 
-def segment(track: BallTrack) -> Segmentation:
-    """Find the contacts and the flights of a track (see the module docstring)."""
+def segment(track: BallTrack, scenario: Scenario | None = None) -> Segmentation:
+    """Find the contacts and the flights of a track (see the module docstring).
+
+    ``scenario``: the ball and air that bound a flight's drag in the 2D roll test
+    (:func:`roll_test`); default the project's.
+    """
+    scenario = scenario if scenario is not None else Scenario()
     t, position = track.t, track.position
     n = len(t)
     breaks = np.flatnonzero((np.diff(t) > MAX_GAP) | (np.diff(track.period) != 0) | (np.diff(t) <= 0))
     pieces = np.split(np.arange(n), breaks + 1)
-    contacts, flights, rolls = [], [], 0
+    contacts, flights, rolls, stretches = [], [], 0, []
     for piece in pieces:
         if len(piece) < 2 * WINDOW + 1:
             rolls += 1
+            stretches.append(Stretch(int(piece[0]), int(piece[-1]), "short", f"{len(piece)} samples between gaps"))
             continue
         jumps, before, after = velocity_jumps(t[piece], position[piece])
         filled = np.nan_to_num(jumps)
@@ -369,29 +413,93 @@ def segment(track: BallTrack) -> Segmentation:
         for a, b in zip(bounds[:-1], bounds[1:]):
             first, last = a + 1, b
             stretch = piece[first : last + 1]
-            if not _is_flight(track, stretch):
+            ends_in_bounce = b < len(piece) - 1 and _bounce(before[b], after[b])
+            kind, reason = _decide(track, stretch, ends_in_bounce, scenario)
+            stretches.append(Stretch(int(stretch[0]), int(stretch[-1]), kind, reason))
+            if kind != "flight":
                 rolls += 1
                 previous = None
                 continue
             bounced = previous is not None and previous.end == "touchdown" and _bounce(before[a], after[a])
-            flight = _flight(track, piece, first, last, a >= 0, b < len(piece) - 1, "bounce" if bounced else "kick")
+            flight = _flight(track, piece, first, last, a >= 0, b < len(piece) - 1, "bounce" if bounced else "kick", reason)
             flights.append(flight)
             previous = flight
-    return Segmentation(np.array(contacts, dtype=int), flights, rolls)
+    return Segmentation(np.array(contacts, dtype=int), flights, rolls, stretches)
 
 
-def _is_flight(track: BallTrack, stretch: np.ndarray) -> bool:
+def _decide(track: BallTrack, stretch: np.ndarray, ends_in_bounce: bool, scenario: Scenario) -> tuple[str, str]:
+    """(kind, reason) of a stretch between contacts (:class:`Stretch`)."""
     if len(stretch) < MIN_FLIGHT_SAMPLES:
-        return False
+        return "short", f"{len(stretch)} samples (< {MIN_FLIGHT_SAMPLES})"
     t, position = track.t[stretch], track.position[stretch]
     distance = np.linalg.norm(np.diff(position[:, [0, 2]], axis=0), axis=1).sum()
-    if distance / (t[-1] - t[0]) < MIN_FLIGHT_SPEED:
-        return False
-    return not track.has_height or float(np.max(position[:, 1])) >= MIN_APEX
+    speed = distance / (t[-1] - t[0])
+    if speed < MIN_FLIGHT_SPEED:
+        return "short", f"mean speed {speed:.1f} m/s (< {MIN_FLIGHT_SPEED:g}): a dribble or a ball at rest"
+    if track.has_height:
+        apex = float(np.max(position[:, 1]))
+        if apex < MIN_APEX:
+            return "roll", f"apex {apex:.2f} m (< {MIN_APEX:g} m)"
+        return "flight", f"rises to {apex:.2f} m"
+    test = roll_test(t, position, scenario)
+    numbers = (
+        f"decelerates at {test['deceleration']:.2f} +- {test['deceleration_se']:.2f} m/s^2; drag slows a ball flying "
+        f"{t[-1] - t[0]:.2f} s at this speed by at most {test['flight_limit']:.2f} m/s^2 (C_d {DRAG_CD_RANGE[1]:g})"
+    )
+    if test["roll"]:
+        return "roll", f"2D: {numbers}: rolling resistance"
+    if ends_in_bounce:
+        return "flight", f"2D: ends in a bounce (direction kept, speed lost); {numbers}"
+    return "flight", f"2D, taken for a flight: {numbers}; a ground track cannot rule out a roll"
+
+
+def roll_test(t: np.ndarray, position: np.ndarray, scenario: Scenario) -> dict:
+    """Whether a ground-projected stretch decelerates more than drag can slow a flying ball: a roll.
+
+    The stretch is taken as a flight from the ground at its first sample to the
+    ground at its last (duration T): its vertical speed runs from g T / 2 to
+    -g T / 2 and drag slows it horizontally by (rho C_d pi d^2 / (8 m)) |v| v_h
+    on average, at most with C_d = :data:`DRAG_CD_RANGE`'s upper end 0.50 (the
+    slowest published balls, below the drag crisis). A rolling ball also loses
+    mu_r g to rolling resistance (about 1.1 m/s^2 on grass, 0.4-1.4 m/s^2 from the
+    FIFA roll band of 4-10 m from 3.3 m/s; models/grounds/grass.toml). The
+    observed mean deceleration is -2 c2 of a quadratic c0 + c1 t + c2 t^2 fitted
+    to the positions along the stretch's principal direction; a roll when it
+    exceeds the flight's limit by :data:`ROLL_SIGMAS` of its standard errors.
+
+    Returns
+    -------
+    dict
+        ``deceleration``, ``deceleration_se``, ``flight_limit`` (m/s^2), ``roll`` (bool).
+    """
+    horizontal = position[:, [0, 2]] - position[:, [0, 2]].mean(axis=0)
+    direction = np.linalg.svd(horizontal, full_matrices=False)[2][0]
+    along = horizontal @ direction
+    tau = t - t.mean()
+    design = np.c_[np.ones_like(tau), tau, tau**2]
+    coefficients, *_ = np.linalg.lstsq(design, along, rcond=None)
+    residual = along - design @ coefficients
+    variance = float(residual @ residual) / max(len(t) - 3, 1)
+    deceleration = -2.0 * coefficients[2] * np.sign(coefficients[1] or 1.0)
+    deceleration_se = 2.0 * math.sqrt(variance * np.linalg.inv(design.T @ design)[2, 2])
+    duration, speed = float(t[-1] - t[0]), abs(float(coefficients[1]))
+    g = scenario.air.gravity
+    vertical = g * (duration / 2.0 - np.linspace(0.0, duration, 101))
+    mean_speed = float(np.mean(np.hypot(speed, vertical)))
+    ball = scenario.ball
+    k_over_m = scenario.air.density * DRAG_CD_RANGE[1] * math.pi * ball.diameter**2 / (8.0 * ball.mass)
+    limit = k_over_m * speed * mean_speed
+    return {
+        "deceleration": float(deceleration),
+        "deceleration_se": deceleration_se,
+        "flight_limit": limit,
+        "roll": bool(deceleration - ROLL_SIGMAS * deceleration_se > limit),
+    }
 
 
 def _flight(
-    track: BallTrack, piece: np.ndarray, first: int, last: int, contact_before: bool, contact_after: bool, event: str
+    track: BallTrack, piece: np.ndarray, first: int, last: int, contact_before: bool, contact_after: bool, event: str,
+    reason: str,
 ) -> Flight:
     t = track.t
     i, j = int(piece[first]), int(piece[last])
@@ -403,7 +511,7 @@ def _flight(
         end = "touchdown" if track.position[j, 1] < GROUND_START_HEIGHT else "contact"
     else:
         start, end = "ground", "touchdown"
-    return Flight(i, j, kick_window, landing_window, start, end, event)
+    return Flight(i, j, kick_window, landing_window, start, end, event, reason)
 
 
 def fit_flights(
@@ -476,7 +584,7 @@ def _trimmed(track: BallTrack, flight: Flight, outliers: np.ndarray) -> Flight |
     landing_window = (float(t[last]), flight.landing_window[1]) if trail else flight.landing_window
     start = flight.start if not lead or not track.has_height else ("ground" if track.position[first, 1] < GROUND_START_HEIGHT else "air")
     end = flight.end if not trail or not track.has_height else ("touchdown" if track.position[last, 1] < GROUND_START_HEIGHT else "contact")
-    return Flight(first, last, kick_window, landing_window, start, end, flight.event)
+    return Flight(first, last, kick_window, landing_window, start, end, flight.event, flight.reason)
 
 
 def _row(number: int, period: int, flight: Flight, result, elapsed: float) -> dict:
@@ -501,8 +609,11 @@ def _row(number: int, period: int, flight: Flight, result, elapsed: float) -> di
         "beta": kick["beta"],
         "beta_se": error("beta"),
         "wx": kick["spin"][0],
+        "wx_se": error("wx"),
         "wy": kick["spin"][1],
+        "wy_se": error("wy"),
         "wz": kick["spin"][2],
+        "wz_se": error("wz"),
         "drag_scale": kick["drag_scale"],
         "drag_scale_se": error("drag_scale"),
         "landing_t": landing["t"] if landing else math.nan,
@@ -513,6 +624,8 @@ def _row(number: int, period: int, flight: Flight, result, elapsed: float) -> di
         "dimension": result.dimension,
         "residual_rms_m": result.residual_rms,
         "outliers": int(np.count_nonzero(result.outliers)),
+        "not_identifiable": " ".join(name for name in result.names if not result.identifiable[name]),
+        "decision": flight.reason,
         "quality": "ok" if result.quality["ok"] else "flagged",
         "reasons": "; ".join(result.quality["reasons"]),
         "fit_time_s": elapsed,

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         track = read_kloppy(args.tracking, args.format.removeprefix("kloppy-"), args.ground_level, **_arguments(args.kloppy_arg))
     read_time = time.perf_counter() - began
-    segmentation = segment(track)
+    segmentation = segment(track, scenario)
     rows, results = fit_flights(track, segmentation.flights, scenario, noise=args.noise)
     out = Path(args.out)
     written = write_table(rows, out / "kicks")
@@ -94,6 +94,10 @@ def run(args: argparse.Namespace) -> int:
             "per_kick_median": sorted(fit_times)[len(fit_times) // 2] if fit_times else None,
         },
         "files": [str(path) for path in written],
+        "stretches": [
+            {"t_first": float(track.t[s.first]), "t_last": float(track.t[s.last]), "kind": s.kind, "reason": s.reason}
+            for s in segmentation.stretches
+        ],
         "kicks": [{k: (None if isinstance(v, float) and v != v else v) for k, v in row.items()} for row in rows],
     }
     if args.json:
