@@ -221,6 +221,9 @@ def read_kloppy(path: str | Path, provider: str, ground_level: float = 0.0, **ar
     data = data[keep]
     if np.isnan(data[:, 3]).any() and not np.isnan(data[:, 3]).all():
         data = data[~np.isnan(data[:, 3])]
+    if np.all(data[:, 3] == -ground_level):
+        # Every height exactly the resting one (Stats Perform's sample: z = 0 throughout): no heights measured.
+        data[:, 3] = np.nan
     return BallTrack(data[:, 1], data[:, 2:5], data[:, 0].astype(int), f"kloppy-{provider}:{path.name}")
 
 
