@@ -38,18 +38,21 @@ def test_multi_bounce_kick_ends_at_rest_with_every_bounce():
     assert kinds[-2:] == ["rolling", "rest"]
     touchdowns = trajectory.events_of("touchdown")
     assert len(touchdowns) >= 10
-    # Every touchdown is followed by the end of that contact, every flight has one apex.
-    for i, event in enumerate(trajectory.events[:-2]):
+    # Every touchdown is followed by the end of that contact (after the contact point's
+    # grip and release, stick and slip, in between), every flight has one apex.
+    ends = [e for e in trajectory.events[:-2] if e.kind not in ("stick", "slip")]
+    for i, event in enumerate(ends[:-1]):
         if event.kind == "touchdown":
-            assert trajectory.events[i + 1].kind in ("liftoff", "rolling")
+            assert ends[i + 1].kind in ("liftoff", "rolling")
         if event.kind == "liftoff":
-            assert trajectory.events[i + 1].kind in ("apex", "touchdown")
+            assert ends[i + 1].kind in ("apex", "touchdown")
+    assert "stick" in kinds
     # Between touchdown and lift-off the ball is below its resting height; in flight
     # the sampled height never goes below zero without a touchdown.
     flight = trajectory.phase == Phase.FLIGHT
-    contact = trajectory.phase == Phase.CONTACT
+    contact = np.isin(trajectory.phase, [Phase.CONTACT, Phase.STICK])
     assert np.all(trajectory.position[contact, 1] <= 1e-12)
-    rising_from_contact = np.concatenate([[False], (trajectory.phase[1:] == Phase.FLIGHT) & (trajectory.phase[:-1] == Phase.CONTACT)])
+    rising_from_contact = np.concatenate([[False], (trajectory.phase[1:] == Phase.FLIGHT) & contact[:-1]])
     assert np.all(trajectory.position[flight & ~rising_from_contact, 1] >= -2e-3)
     # Rest: zero velocity, on the ground, and the trajectory ends there.
     rest = trajectory.rest

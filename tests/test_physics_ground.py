@@ -77,7 +77,8 @@ def _energy(trajectory) -> np.ndarray:
     inertia = BALL.inertia_factor * BALL.mass * BALL.radius**2
     v, w, y = trajectory.velocity, trajectory.spin, trajectory.position[:, 1]
     kinetic = 0.5 * BALL.mass * np.sum(v**2, axis=1) + 0.5 * inertia * np.sum(w**2, axis=1)
-    elastic = np.where(trajectory.phase == int(Phase.CONTACT), 0.5 * TURF.stiffness * np.minimum(y, 0.0) ** 2, 0.0)
+    on_spring = np.isin(trajectory.phase, [int(Phase.CONTACT), int(Phase.STICK)])
+    elastic = np.where(on_spring, 0.5 * TURF.stiffness * np.minimum(y, 0.0) ** 2, 0.0)
     return kinetic + BALL.mass * 9.80665 * y + elastic
 
 

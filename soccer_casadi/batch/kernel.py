@@ -411,13 +411,15 @@ class BatchKernel:
     def _step_table(self, p: np.ndarray) -> np.ndarray:
         steps = self.steps
         flight = default_flight_step(self.scenario.air) if steps.flight is None else steps.flight
-        table = np.array([steps.kick, flight, flight, steps.roll, steps.roll])
+        table = np.full(len(Phase), flight)
+        table[Phase.KICK] = steps.kick
+        table[[Phase.ROLL, Phase.REST]] = steps.roll
         if self.model.has_ground:
             layout = self.model.layout
             mass = p[:, layout.index("mass")]
             stiffness = p[:, layout.index("stiffness")]
             period = 2 * math.pi * float(np.min(np.sqrt(mass / stiffness)))
-            table[Phase.CONTACT] = period / steps.contact_per_period
+            table[[Phase.CONTACT, Phase.STICK]] = period / steps.contact_per_period
         return table
 
     def run(

@@ -52,7 +52,7 @@ LOG_CATEGORIES = {
 #: 1e-8 keeps event times within ~1e-5 s of simulate and is robust for CVode on stiff bounces.
 DEFAULT_TOLERANCE = 1e-8
 MODEL_NAME = "SoccerBall"
-DESCRIPTION = "A kicked soccer ball in 3D (soccer-casadi hybrid model: kick, flight, contact, roll, rest)"
+DESCRIPTION = "A kicked soccer ball in 3D (soccer-casadi hybrid model: kick, flight, contact (slip and stick), roll, rest)"
 
 
 def _number(value: float) -> str:

@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # hybrid imports this module
     from soccer_casadi.model.hybrid import Guard, PhaseModel
 
 #: Event kinds every model has codes for, in code order.
-CORE_KINDS = ("kick_end", "apex", "touchdown", "liftoff", "rolling", "rest")
+CORE_KINDS = ("kick_end", "apex", "touchdown", "liftoff", "rolling", "rest", "stick", "slip")
 #: Phase -> the kind of an event that switches into it from another phase.
 ENTRY_KINDS = {Phase.ROLL: "rolling"}
 #: Event times are located to this (s), relative to max(1 s, |t|), in every C engine.

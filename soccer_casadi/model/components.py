@@ -23,13 +23,19 @@ import casadi as ca
 
 
 class Phase(enum.IntEnum):
-    """Phases of the hybrid automaton (the integer codes are used in C and FMI too)."""
+    """Phases of the hybrid automaton (the integer codes are used in C and FMI too).
+
+    CONTACT is the ball on the spring-dashpot ground with its contact point
+    slipping; STICK the same with the contact point held (no slip) by a grip
+    force inside the friction cone.
+    """
 
     KICK = 0
     FLIGHT = 1
     CONTACT = 2
     ROLL = 3
     REST = 4
+    STICK = 5
 
 
 #: Code of "no further phase": the simulation ends (touchdown without ground).

@@ -1,6 +1,6 @@
 """The hybrid automaton of a kicked ball, assembled from components as CasADi Functions.
 
-Phases: KICK -> FLIGHT -> CONTACT -> FLIGHT -> ... -> ROLL -> REST. Each phase is
+Phases: KICK -> FLIGHT -> CONTACT (<-> STICK) -> FLIGHT -> ... -> ROLL -> REST. Each phase is
 a small DAE assembled from the components active in it (gravity, drag, ground,
 foot); guards (functions that fire when they cross from + to -) and reset maps
 connect the phases. Every Function has the signature ``(t, x, p)`` with the
@@ -19,6 +19,11 @@ CONTACT    liftoff     N = -k y - c vy                     FLIGHT or ROLL
 CONTACT    liftoff     -y                                  FLIGHT or ROLL
 CONTACT    rolling     max(vertical energy - settle level, ROLL
                        slip^2 - grip_speed^2)
+CONTACT    stick       max(slip^2 - grip_speed^2,          STICK (slip projected
+                       |F_grip|^2 - (mu N)^2)              to zero)
+STICK      liftoff     N, and -y (as CONTACT)              FLIGHT or ROLL
+STICK      rolling     vertical energy - settle level      ROLL
+STICK      slip        (mu N)^2 - |F_grip|^2               CONTACT
 ROLL       rest        vx^2 + vz^2 - v_stop^2              REST
 ROLL       liftoff     N (algebraic)                       FLIGHT
 =========  ==========  ==================================  =======================
@@ -39,6 +44,16 @@ forward skid and then a roll. At the switch to ROLL the ball's vertical
 motion is projected onto y = 0 and its remaining small slip onto rolling
 without slip, conserving angular momentum about the contact point, so energy
 never rises at the switch.
+
+Grip on the spring. Once the slip of a bouncing ball falls below
+``grip_speed`` and the grip force that would hold its contact point,
+F_grip (STICK's algebraic unknowns, evaluated in the current state), lies
+inside the friction cone |F_grip| <= mu N, the ball switches to STICK: the
+slip is projected to zero as at the switch to ROLL (y and vy kept), and the
+contact point is held by F_grip instead of the regularised friction, which
+below the regularisation speed is a stiff damper (mu N / eps). The ``slip``
+guard returns it to CONTACT where F_grip reaches the cone's edge (as N falls
+towards lift-off, say).
 """
 
 from __future__ import annotations
@@ -70,6 +85,11 @@ NX = len(STATE_NAMES)
 FLIGHT_MAX_STEP = 0.05
 ROLL_MAX_STEP = 0.1
 CONTACT_STEPS_PER_PERIOD = 16
+#: Phases whose integrators get the ODE with the algebraic unknowns eliminated
+#: (``PhaseModel.rhs``) rather than the semi-explicit DAE: STICK's grip force is
+#: explicit and its ODE is non-stiff, so CVODES takes it in fewer, cheaper steps
+#: than IDAS. ROLL stays a DAE for IDAS.
+EXPLICIT_PHASES = frozenset({Phase.STICK})
 
 
 @dataclass(frozen=True)
@@ -251,10 +271,9 @@ class HybridModel:
         forces = {name: contributions[name].force if name in contributions else ca.SX.zeros(3) for name in self.force_names}
         return ode, z, residual, forces
 
-    def _build_phase(self, phase: Phase) -> PhaseModel:
+    def _explicit(self, phase: Phase):
+        """The phase's balances with the algebraic unknowns solved: (ode, z, residual, forces, explicit ode, z*)."""
         ode, z, residual, forces = self._balances(phase)
-        args = [self.t, self.x, self.p]
-        arg_names = ["t", "x", "p"]
         if z.numel():
             jac = ca.jacobian(residual, z)
             if ca.depends_on(jac, z):
@@ -266,12 +285,21 @@ class HybridModel:
         else:
             z_star = ca.SX(0, 1)
             explicit = ode
+        return ode, z, residual, forces, explicit, z_star
+
+    def _build_phase(self, phase: Phase) -> PhaseModel:
+        ode, z, residual, forces, explicit, z_star = self._explicit(phase)
+        args = [self.t, self.x, self.p]
+        arg_names = ["t", "x", "p"]
         rhs = ca.Function(f"rhs_{phase.name.lower()}", args, [explicit], arg_names, ["xdot"])
         algebraic = ca.Function(f"alg_{phase.name.lower()}", args, [z_star], arg_names, ["z"])
         force_fn = ca.Function(
             f"forces_{phase.name.lower()}", args, list(forces.values()), arg_names, list(forces.keys())
         )
-        dae = {"t": self.t, "x": self.x, "z": z, "p": self.p, "ode": ode, "alg": residual}
+        if phase in EXPLICIT_PHASES:
+            dae = {"t": self.t, "x": self.x, "z": ca.SX(0, 1), "p": self.p, "ode": explicit, "alg": ca.SX(0, 1)}
+        else:
+            dae = {"t": self.t, "x": self.x, "z": z, "p": self.p, "ode": ode, "alg": residual}
         guards = tuple(
             self._guard(phase, index, name, g, explicit, reset, switching)
             for index, (name, g, reset, switching) in enumerate(
@@ -281,7 +309,7 @@ class HybridModel:
         return PhaseModel(phase, rhs, algebraic, dae, force_fn, guards, self._max_step(phase))
 
     def _max_step(self, phase: Phase) -> float:
-        if phase == Phase.CONTACT:
+        if phase in (Phase.CONTACT, Phase.STICK):
             period = 2 * math.pi * math.sqrt(self.scenario.ball.mass / self.scenario.ground.stiffness)
             return period / CONTACT_STEPS_PER_PERIOD
         if phase == Phase.ROLL:
@@ -320,7 +348,7 @@ class HybridModel:
             else:
                 landing = (x, ca.SX(float(STOP)))
             return [("apex", x[4], same, False), ("touchdown", x[1], landing, True)]
-        if phase == Phase.CONTACT:
+        if phase in (Phase.CONTACT, Phase.STICK):
             vy = x[4]
             rolls = ca.logic_and(vy < self.param("settle_speed"), self._gripping())
             takeoff = (
@@ -329,16 +357,23 @@ class HybridModel:
             )
             k, m, g = self.param("stiffness"), self.param("mass"), self.param("gravity")
             sag = m * g / k
-            vertical_energy = 0.5 * vy**2 + 0.5 * (k / m) * (x[1] + sag) ** 2
-            settled = ca.fmax(
-                vertical_energy - 0.5 * self.param("settle_speed") ** 2,
-                self._slip_squared() - self.param("grip_speed") ** 2,
-            )
+            unsettled = 0.5 * vy**2 + 0.5 * (k / m) * (x[1] + sag) ** 2 - 0.5 * self.param("settle_speed") ** 2
+            slipping = self._slip_squared() - self.param("grip_speed") ** 2
             to_roll = (self.rolling_reset(), ca.SX(float(Phase.ROLL)))
-            return [
+            liftoffs = [
                 ("liftoff", contact_normal_force(ctx), takeoff, True),
                 ("liftoff", -x[1], takeoff, True),
-                ("rolling", settled, to_roll, True),
+            ]
+            if phase == Phase.STICK:
+                release = (x, ca.SX(float(Phase.CONTACT)))
+                return liftoffs + [
+                    ("rolling", unsettled, to_roll, True),
+                    ("slip", -self._grip_excess(), release, True),
+                ]
+            to_stick = (self.sticking_reset(), ca.SX(float(Phase.STICK)))
+            return liftoffs + [
+                ("rolling", ca.fmax(unsettled, slipping), to_roll, True),
+                ("stick", ca.fmax(slipping, self._grip_excess()), to_stick, True),
             ]
         if phase == Phase.ROLL:
             speed2 = x[3] ** 2 + x[5] ** 2
@@ -371,6 +406,22 @@ class HybridModel:
     def _gripping(self) -> ca.SX:
         """Whether the contact point slips slower than ``grip_speed``."""
         return self._slip_squared() < self.param("grip_speed") ** 2
+
+    def _grip_excess(self) -> ca.SX:
+        """|F_t|^2 - (mu N)^2 of the grip force STICK needs in the current state (N^2); <= 0 inside the cone."""
+        z_star = self._explicit(Phase.STICK)[5]
+        normal = contact_normal_force(self.context(Phase.STICK))
+        return z_star[0] ** 2 + z_star[1] ** 2 - (self.param("friction") * normal) ** 2
+
+    def sticking_reset(self) -> ca.SX:
+        """State after the contact point grips on the spring: the slip projected to zero, y and vy kept.
+
+        As :meth:`rolling_reset`, the tangential velocity and spin are those of rolling without slip
+        with the angular momentum about the contact point conserved, so energy never rises.
+        """
+        x = self.x
+        rolled = self.rolling_reset()
+        return ca.vertcat(rolled[0], x[1], rolled[2], rolled[3], x[4], rolled[5], rolled[6], rolled[7], rolled[8])
 
     def rolling_reset(self) -> ca.SX:
         """State after the switch to rolling: y = vy = 0, grip by angular momentum about the contact."""

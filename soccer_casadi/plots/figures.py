@@ -17,7 +17,7 @@ from soccer_casadi.plots.style import FORCE, SPEED_STYLES, plt, save_figure
 from soccer_casadi.simulation.trajectory import Trajectory
 
 PHASE_COLOURS = {Phase.KICK: "tab:red", Phase.FLIGHT: "tab:blue", Phase.CONTACT: "tab:orange",
-                 Phase.ROLL: "tab:green", Phase.REST: "black"}
+                 Phase.STICK: "tab:brown", Phase.ROLL: "tab:green", Phase.REST: "black"}
 
 
 def trajectory_figure(trajectory: Trajectory, path: str | Path) -> Path:

@@ -65,7 +65,7 @@ SPEED_EPSILON = 1e-9
 #: Regularisation of |w x v| ((rad/s)(m/s)) in the spin parameter.
 SPIN_EPSILON = 1e-9
 
-AIRBORNE_AND_GROUNDED = frozenset({Phase.FLIGHT, Phase.CONTACT, Phase.ROLL})
+AIRBORNE_AND_GROUNDED = frozenset({Phase.FLIGHT, Phase.CONTACT, Phase.STICK, Phase.ROLL})
 
 #: The Goff & Carre (2010) drag-crisis fit: (parameter name, value, unit, description).
 CRISIS_FIT = (

@@ -100,7 +100,7 @@ from soccer_casadi.model.components import (
 from soccer_casadi.model.pitch import FRAME_WIDTH, GOAL_HEIGHT, GOAL_WIDTH, PENALTY_MARK
 
 #: The phases in which the frame, the goal line and the net act.
-GOAL_PHASES = frozenset({Phase.FLIGHT, Phase.CONTACT, Phase.ROLL})
+GOAL_PHASES = frozenset({Phase.FLIGHT, Phase.CONTACT, Phase.STICK, Phase.ROLL})
 #: Time scale (s) that turns the direction condition vx > 0 into a length in the goal and net guards.
 DIRECTION_TIME = 1.0
 #: Regularisation of the slip speed (m/s) in the impact's friction direction (only avoids 0/0).
@@ -224,7 +224,7 @@ class GoalFrame:
         ground = -r
         bar_top = ground + GOAL_HEIGHT + FRAME_WIDTH
         half = 0.5 * GOAL_WIDTH
-        after = Phase.CONTACT if ctx.phase == Phase.ROLL else None
+        after = Phase.CONTACT if ctx.phase in (Phase.ROLL, Phase.STICK) else None  # an impact makes the contact point slip
         position, velocity = ctx.position, ctx.velocity
         restitution, friction = p("goal_restitution"), p("goal_friction")
 

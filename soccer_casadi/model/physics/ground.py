@@ -16,6 +16,15 @@ CONTACT phase (bounce, and skid)
     A ball whose bouncing has died out but that still slips stays in CONTACT,
     resting on the spring and skidding, until its slip falls below
     ``grip_speed``; then it rolls.
+STICK phase (bounce, contact point held)
+    The ball on the spring as in CONTACT, but its contact point does not slide:
+    the tangential grip force (F_x, F_z) is an algebraic unknown fixed by "the
+    contact point does not accelerate along the ground" (a + dw/dt x r_c = 0 in
+    x and z), as in ROLL; the normal force is the spring-dashpot's. It replaces
+    the regularised friction once the slip has died (where that friction is a
+    stiff linear damper, mu N / eps), and holds while the grip force stays
+    inside the friction cone, |F_t| <= mu N (the ``slip`` guard of
+    :mod:`soccer_casadi.model.hybrid`).
 ROLL phase
     A genuine DAE. The ball keeps y = 0 and rolls without slipping. The normal
     force N and the tangential grip force (F_x, F_z) are algebraic unknowns fixed
@@ -93,7 +102,7 @@ class GroundContact:
     """Spring-dashpot bounce and rolling with rolling resistance on a flat pitch."""
 
     name = "contact"
-    phases = frozenset({Phase.CONTACT, Phase.ROLL})
+    phases = frozenset({Phase.CONTACT, Phase.STICK, Phase.ROLL})
 
     def __init__(self, ground: Ground, ball: Ball) -> None:
         self._ground = ground
@@ -112,6 +121,13 @@ class GroundContact:
             force = friction + ca.vertcat(0, normal, 0)
             torque = ca.cross(contact_point(ctx), friction) + pivot_torque(ctx, normal, -ctx.position[1])
             return Contribution(force=force, torque=torque)
+        if ctx.phase == Phase.STICK:
+            normal = contact_normal_force(ctx)
+            grip = ca.SX.sym("grip_force", 2)
+            grip_force = ca.vertcat(grip[0], 0, grip[1])
+            force = grip_force + ca.vertcat(0, normal, 0)
+            torque = ca.cross(contact_point(ctx), grip_force) + pivot_torque(ctx, normal, -ctx.position[1])
+            return Contribution(force=force, torque=torque, algebraic=grip)
         normal = ca.SX.sym("normal_force")
         grip = ca.SX.sym("grip_force", 2)
         ground_velocity = ca.vertcat(ctx.velocity[0], 0, ctx.velocity[2])
@@ -123,8 +139,9 @@ class GroundContact:
         return Contribution(force=force, torque=torque, algebraic=ca.vertcat(normal, grip))
 
     def constraints(self, ctx: Context, acceleration: ca.SX, spin_rate: ca.SX) -> ca.SX:
-        if ctx.phase != Phase.ROLL:
+        if ctx.phase not in (Phase.ROLL, Phase.STICK):
             return ca.SX(0, 1)
         slip_acceleration = acceleration + ca.cross(spin_rate, contact_point(ctx))
-        return ca.vertcat(acceleration[1], slip_acceleration[0], slip_acceleration[2])
+        no_slip = ca.vertcat(slip_acceleration[0], slip_acceleration[2])
+        return ca.vertcat(acceleration[1], no_slip) if ctx.phase == Phase.ROLL else no_slip
 
