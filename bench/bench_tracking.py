@@ -5,11 +5,13 @@ from twelve known kicks on grass (flights, bounces, rolls), 3 cm noise and 10 gl
 Measured in one process:
 
 * segmentation of the whole track;
-* cold: every flight fitted with an empty solver cache (the NLP built once per
-  length bucket of 32 nodes, the prediction and CVODES verifier once per model);
-* warm: the same flights again, every solver cached (what each kick costs once a
-  match is under way): per-kick median, split into the IPOPT solve and the rest
-  (standard errors, CVODES verification, landing);
+* cold: the track segmented and every flight fitted with an empty solver cache
+  (the NLP built once per length bucket of 32 nodes, the prediction and CVODES
+  verifier once per model), in a fresh process;
+* warm: the same again, every solver cached (what each kick costs once a match
+  is under way): per-kick median, and where a kick's time goes (cProfile over
+  the warm fits: the IPOPT solve, the covariance, the lift parameters'
+  nonlinearity check and profile, the CVODES verification and landing);
 * SciPy baseline on the same flights: ``least_squares`` (soft-L1 loss, the same
   loss scale, trust-region reflective, finite-difference Jacobian) over
   ``solve_ivp`` (RK45, rtol 1e-8) of the same CasADi right-hand side, the same
@@ -26,7 +28,9 @@ public Hawk-Eye minute (needs the tracking extra).
 from __future__ import annotations
 
 import argparse
+import cProfile
 import os
+import pstats
 import statistics
 import time
 from pathlib import Path
@@ -62,6 +66,36 @@ def _fit_all(track, flights) -> tuple[float, list]:
     began = CLOCK()
     _, results = fit_flights(track, flights, SCENARIO)
     return CLOCK() - began, results
+
+
+#: Where a warm fit's time goes: the functions cProfile reports (cumulative time, s).
+PARTS = {
+    "IPOPT solve": "solve",
+    "covariance (Huber, SVD)": "_covariance",
+    "lift nonlinearity check": "_nonlinearity",
+    "lift profile": "_profile_widening",
+    "CVODES verification and landing": "_verify",
+    "landing continuation": "_landing",
+}
+
+
+def _where_time_goes(track, flights) -> dict[str, float]:
+    """Cumulative seconds in each of PARTS over warm fits of ``flights`` (cProfile, wall clock)."""
+    profile = cProfile.Profile()
+    profile.enable()
+    fit_flights(track, flights, SCENARIO)
+    profile.disable()
+    stats = pstats.Stats(profile).stats
+    spent = {}
+    for label, function in PARTS.items():
+        if function == "solve":
+            # CompiledSolver.solve: the IPOPT call.
+            matches = [v for k, v in stats.items() if k[2] == "solve" and k[0].endswith("transcription.py")]
+        else:
+            matches = [v for k, v in stats.items() if k[2] == function and k[0].endswith("fitting.py")]
+        spent[label] = sum(m[3] for m in matches)
+    spent["total"] = sum(v[3] for k, v in stats.items() if k[2] == "fit_flights")
+    return spent
 
 
 def _per_kick(track, flights) -> tuple[list[float], list[float], list[float]]:
@@ -120,13 +154,16 @@ def main() -> None:
     parser.add_argument("--hawkeye", action="store_true", help="also time kloppy's Hawk-Eye minute")
     args = parser.parse_args()
     track, truth = synthetic_track(KICKS, 60.0, rate=50.0, noise=0.03, glitches=10, seed=7)
+    clear_cache()
     began = CLOCK()
     segmentation = segment(track)
     segment_time = CLOCK() - began
     flights = segmentation.flights
-    clear_cache()
     cold, results = _fit_all(track, flights)
+    began = CLOCK()
+    segment(track)
     warm, _ = _fit_all(track, flights)
+    warm_total = CLOCK() - began
     totals, walls, solves = _per_kick(track, flights)
     kicks = sum(f.event == "kick" for f in flights)
     trusted = sum(r.quality["ok"] for r in results)
@@ -134,10 +171,19 @@ def main() -> None:
     print(f"track: 60 s at 50 Hz, {len(track.t)} samples, {len(truth)} kicks made; found {len(flights)} flights ({kicks} kicks), {trusted} trusted")
     print(f"segmentation: {segment_time * 1000:.0f} ms")
     print(f"cold, every flight: {cold:.2f} s; warm, every flight: {warm:.2f} s; so building the solvers: ~{cold - warm:.2f} s")
+    print(
+        f"the whole 60 s track segmented and every flight fitted: cold {segment_time + cold:.2f} s, "
+        f"warm {warm_total:.2f} s (one core; target <= 10 s)"
+    )
     share = statistics.median(s / w for s, w in zip(solves, walls))
     print(
         f"warm per kick: median {1000 * statistics.median(totals):.0f} ms, max {1000 * max(totals):.0f} ms; IPOPT takes "
         f"{100 * share:.0f} % of the wall time, the rest is the guess, standard errors, CVODES verification, landing"
+    )
+    spent = _where_time_goes(track, flights)
+    print(
+        f"where {len(flights)} warm fits' {spent['total']:.2f} s (wall, cProfile) go: "
+        + ", ".join(f"{label} {seconds:.2f} s" for label, seconds in spent.items() if label != "total")
     )
     shared = fit_model(SCENARIO, ("drag",))
     scipy_times, gaps = [], []

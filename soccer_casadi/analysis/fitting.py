@@ -169,7 +169,10 @@ LANDING_STEP = 0.05
 LANDING_HORIZON = 6.0
 #: IPOPT options of the fit. Starting the barrier at mu = 1e-3 (the guess is close: a
 #: quadratic fit to the data) took 19 instead of 29 iterations on a 1.2 s flight (measured).
-FIT_IPOPT = {"max_iter": 500, "mu_init": 1e-3}
+#: tol 1e-6 instead of IPOPT's 1e-8 (the NLP error of a loss scaled by the noise, so far below
+#: the data's precision): 110 instead of 135 iterations over the 12 flights of
+#: bench/bench_tracking.py, every v0 the same to 1e-6 m/s (measured).
+FIT_IPOPT = {"max_iter": 500, "mu_init": 1e-3, "tol": 1e-6}
 #: Hessians of the fit NLP, tried in this order: the Gauss-Newton one (:func:`_gauss_newton_hessian`,
 #: cheap) and, where it has not converged within :data:`GAUSS_NEWTON_ITERATIONS`, the exact one
 #: (by AD) from the same guess (from where Gauss-Newton stopped it found another, implausible,
