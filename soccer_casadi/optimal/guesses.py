@@ -26,6 +26,11 @@ from soccer_casadi.model.params import Scenario
 SPEED_STEP = 1.0
 ELEVATION_STEP = 4.0
 AIM_OFFSETS = (0.0,)
+#: Guesses per touchdown count: the two closest (a lob and a drive reach one point at one time).
+PER_COUNT = 2
+#: A grid kick farther than this (m) from the goal is no guess: the grid's spacing (1 m/s, 4 degrees) moves
+#: a 30 m pass by about 2 m, so a goal no grid kick of the route comes this close to is out of its reach.
+FARTHEST = 5.0
 #: Guesses are taken among the kicks that miss by at most this much more than the closest (m).
 NEAR = 2.0
 #: Contact steps per spring period in the guessing runs: a sixteenth, the exact simulator's own check spacing
@@ -96,22 +101,23 @@ def run_grid(scenario: Scenario, kicks: np.ndarray, goal: np.ndarray, arrival_ti
 
 
 def best_guesses(grid: GridResult, admissible: Callable[[GridResult], np.ndarray], count: int) -> list[np.ndarray]:
-    """Up to ``count`` kicks of the grid that ``admissible`` accepts, one per touchdown count.
+    """Up to ``count`` kicks of the grid that ``admissible`` accepts, at most :data:`PER_COUNT` per touchdown count.
 
-    Among the kicks that miss by at most :data:`NEAR` (m) more than the closest, the fewest
+    Among the kicks that miss by at most :data:`NEAR` (m) more than the closest and by at most
+    :data:`FARTHEST` (m), the fewest
     touchdowns first (the shortest mode sequence, the smallest NLP), then the closest.
     """
-    ok = np.flatnonzero(admissible(grid) & np.isfinite(grid.miss))
+    ok = np.flatnonzero(admissible(grid) & (grid.miss <= FARTHEST))
     if ok.size == 0:
         return []
     near = ok[grid.miss[ok] <= grid.miss[ok].min() + NEAR]
     order = near[np.lexsort((grid.miss[near], grid.touchdowns[near]))]
-    chosen, seen = [], set()
+    chosen, seen = [], {}
     for i in order:
         key = int(grid.touchdowns[i])
-        if key in seen:
+        if seen.get(key, 0) == PER_COUNT:
             continue
-        seen.add(key)
+        seen[key] = seen.get(key, 0) + 1
         chosen.append(grid.kicks[i].copy())
         if len(chosen) == count:
             break

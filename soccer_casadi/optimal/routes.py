@@ -52,16 +52,17 @@ from soccer_casadi.simulation.trajectory import Trajectory
 ROUTES = ("ground", "bounce", "air")
 #: The re-simulated target (or rest spot) must lie this close (m): the issue's 1 cm.
 VERIFY_TOLERANCE = 0.01
-#: Guesses (distinct touchdown counts) tried per route, best first.
-GUESSES_PER_ROUTE = 3
+#: Guesses tried per route, fewest touchdowns first (:func:`~soccer_casadi.optimal.guesses.best_guesses`);
+#: the first that verifies is the answer.
+GUESSES_PER_ROUTE = 4
 #: Longest leg considered (s).
 MAX_LEG = 60.0
 #: Convergence tolerances of the SQP method: primal (the guards and the goal, m) as the flight problems';
 #: the dual one looser, 1e-6, because the limited-memory Hessian stalls at 4e-7 on the ground pass
 #: (measured; the primal residual was 1e-14 there).
 ROUTE_SQP_TOLERANCES = {"tol_pr": 1e-10, "tol_du": 1e-6}
-#: Iteration limit of the IPOPT fallback (it converges in 20-60 where it converges at all).
-IPOPT_MAX_ITER = 300
+#: Iteration limit of the IPOPT fallback (it converged in 30-50 on the bouncing passes where it converged).
+IPOPT_MAX_ITER = 100
 #: Largest move of the goal (m) per step of the continuation from a cold start, and the most steps.
 CONTINUATION_STEP = 0.5
 MAX_CONTINUATION_STEPS = 8
@@ -570,7 +571,8 @@ class RouteProblem:
         solution.verified = verified
 
     def solve(self, grid: GridResult | None = None) -> RouteSolution | None:
-        """The cheapest verified kick over the route's guesses (or the last tried if none verifies; None: no guess)."""
+        """The first verified kick over the route's guesses, fewest touchdowns first (else the cheapest
+        unverified one; None: no guess follows the route)."""
         best, tried = None, []
         for guess in self.guesses(grid):
             solution = self.solve_from(guess)
@@ -582,6 +584,8 @@ class RouteProblem:
                           "status": solution.solver.status, "feasible": solution.feasible, "v0": solution.cost})
             if best is None or (solution.feasible, -solution.cost) > (best.feasible, -best.cost):
                 best = solution
+            if solution.feasible:
+                break
         if best is not None:
             best.tried = tried
         return best

@@ -1,0 +1,182 @@
+"""``soccer optimize pass --route``: passes through the ground phases (issue 13).
+
+The done-when cases from the command line, checked with ``soccer simulate``;
+``--stop-at`` and ``--arrive-speed``; each route's optimum against a
+brute-force search of the batch kernel over a fine grid of kicks; one-line
+errors for bad input.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+
+import numpy as np
+import pytest
+
+from soccer_casadi.batch.kernel import simulate_batch
+from soccer_casadi.cli.main import main
+from soccer_casadi.model import config
+from soccer_casadi.model.components import Phase
+
+GROUND_PASS = ["--to", "20,0,-5", "--time", "2.5", "--route", "ground", "--ground", "grass"]
+BOUNCING_PASS = ["--to", "30,0,8", "--time", "3.0", "--route", "bounce", "--ground", "grass"]
+#: The issue's acceptance: the re-simulated ball within 5 cm of the target.
+DONE_WHEN = 0.05
+
+
+def _optimize(capsys, argv: list[str]) -> tuple[int, dict]:
+    status = main(["optimize", "pass", *argv, "--json"])
+    return status, json.loads(capsys.readouterr().out)
+
+
+def _simulate(capsys, kick: dict, t_end: float) -> dict:
+    spin = ",".join(repr(w) for w in kick["spin"])
+    argv = ["simulate", "--v0", repr(kick["v0"]), "--theta", repr(kick["theta"]), "--beta", repr(kick["beta"]),
+            "--spin", spin, "--ground", "grass", "--t-end", repr(t_end), "--json"]
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+@pytest.fixture(scope="module")
+def figure(tmp_path_factory):
+    return tmp_path_factory.mktemp("routes") / "ground.png"
+
+
+@pytest.fixture(scope="module")
+def ground_pass(figure):
+    return _run_module([*GROUND_PASS, "--plot", str(figure)])
+
+
+@pytest.fixture(scope="module")
+def bouncing_pass():
+    return _run_module(BOUNCING_PASS)
+
+
+def _run_module(argv: list[str]) -> tuple[int, dict]:
+    """``soccer optimize pass ARGV --json`` once per module (capsys is per test): status and JSON."""
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        status = main(["optimize", "pass", *argv, "--json"])
+    return status, json.loads(out.getvalue())
+
+
+def test_ground_pass_arrives_rolling_at_the_target(ground_pass, capsys):
+    status, result = ground_pass
+    assert status == 0 and result["feasible"]
+    assert result["route"] == "ground" and result["modes"][-1] == "roll->arrival"
+    assert set(result["kick"]) == {"v0", "theta", "beta", "spin"}
+    assert result["verified"]["modes"]["holds"] and result["verified"]["target"]["error_m"] <= 0.01
+    assert not any(e["kind"] == "touchdown" for e in result["events"])
+    assert np.asarray(result["sensitivity"]["jacobian"]).shape == (3, 6)
+    final = _simulate(capsys, result["kick"], 2.5)["final"]
+    assert final["phase"] == "roll"
+    assert math.dist(final["position"], (20.0, 0.0, -5.0)) <= DONE_WHEN
+
+
+def test_bouncing_pass_arrives_after_a_bounce(bouncing_pass, capsys):
+    status, result = bouncing_pass
+    assert status == 0 and result["feasible"]
+    assert result["route"] == "bounce" and result["verified"]["route"]["touchdowns"] >= 1
+    simulated = _simulate(capsys, result["kick"], 3.0)
+    assert simulated["landing"]["t"] < 3.0 - 1e-3  # touched down before the arrival
+    assert math.dist(simulated["final"]["position"], (30.0, 0.0, 8.0)) <= DONE_WHEN
+
+
+def test_ground_pass_figure_is_written(ground_pass, figure):
+    assert ground_pass[0] == 0
+    assert figure.stat().st_size > 10_000
+
+
+def test_stop_at_rests_at_the_spot(capsys):
+    status, result = _optimize(capsys, ["--stop-at", "20,-5", "--route", "ground", "--ground", "grass"])
+    assert status == 0 and result["verified"]["rest"]["holds"]
+    assert result["modes"][-1] == "roll->rest"
+    final = _simulate(capsys, result["kick"], result["arrival_time"] + 1.0)["final"]
+    assert final["phase"] == "rest"
+    assert math.dist(final["position"], (20.0, 0.0, -5.0)) <= DONE_WHEN
+
+
+def test_arrive_speed_bounds_the_arrival(ground_pass, capsys):
+    speed = ground_pass[1]["arrival"]["speed"]  # the ground pass arrives at this speed (m/s)
+    status, result = _optimize(capsys, [*GROUND_PASS, "--arrive-speed", f"{speed + 0.2:.3f}"])
+    assert status == 0 and result["verified"]["arrive_speed"]["holds"]
+    assert result["verified"]["arrive_speed"]["speed_m_per_s"] <= speed + 0.2
+    # a rolling ball slower than 2 m/s at 2.5 s has stopped short of 20 m: no kick of the route
+    status, result = _optimize(capsys, [*GROUND_PASS, "--arrive-speed", "2"])
+    assert status == 1 and not result["feasible"]
+
+
+def _grid_best(kicks: np.ndarray, T: float, target, admissible, tolerance: float) -> float:
+    """Least launch speed (m/s) of the grid kicks that follow the route and end within ``tolerance`` (m) of the target."""
+    grass = config.load_ground("grass")
+    at = simulate_batch(kicks[:, 0], kicks[:, 1], kicks[:, 2], ground=grass, t_end=T, dt=T / 10)
+    before = simulate_batch(kicks[:, 0], kicks[:, 1], kicks[:, 2], ground=grass, t_end=T - 2e-3)
+    miss = np.linalg.norm(at.samples[:, -1, 0:3] - np.asarray(target), axis=1)
+    ok = admissible(before.touchdowns, at.sample_phase[:, -1]) & (miss <= tolerance)
+    assert ok.any(), "the fine grid has no kick of the route near the target"
+    return float(kicks[ok, 0].min())
+
+
+#: A grid kick is "at the target" within this (m); the cost margin allows for it and the grid's speed step.
+GRID_TOLERANCE = 0.25
+
+
+def _margin(result: dict, speed_step: float) -> float:
+    """The grid's speed step plus the launch speed that moves the arrival by GRID_TOLERANCE (by the JSON's sensitivity)."""
+    along = np.linalg.norm(np.asarray(result["sensitivity"]["jacobian"])[:, 0])
+    return speed_step + GRID_TOLERANCE / along
+
+
+def test_ground_pass_is_no_worse_than_a_fine_grid(ground_pass):
+    result = ground_pass[1]
+    aim = math.degrees(math.atan2(5.0, 20.0))
+    V, TH = np.meshgrid(np.arange(13.0, 17.0, 0.02), (-1.0, -0.5, 0.0), indexing="ij")
+    kicks = np.column_stack([V.ravel(), TH.ravel(), np.full(V.size, aim)])
+    best = _grid_best(kicks, 2.5, (20, 0, -5), lambda td, phase: (td == 0) & (phase == int(Phase.ROLL)), GRID_TOLERANCE)
+    assert result["kick"]["v0"] <= best + _margin(result, 0.02)
+
+
+def test_bouncing_pass_is_no_worse_than_a_fine_grid(bouncing_pass):
+    result = bouncing_pass[1]
+    touchdowns = result["verified"]["route"]["touchdowns"]
+    aim = math.degrees(math.atan2(-8.0, 30.0))
+    V, TH = np.meshgrid(np.arange(15.0, 23.0, 0.05), np.arange(20.0, 56.0, 0.5), indexing="ij")
+    kicks = np.column_stack([V.ravel(), TH.ravel(), np.full(V.size, aim)])
+    best = _grid_best(kicks, 3.0, (30, 0, 8), lambda td, phase: td == touchdowns, GRID_TOLERANCE)
+    assert result["kick"]["v0"] <= best + _margin(result, 0.05)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--to", "20,0,0", "--time", "2", "--route", "roll"], "invalid choice: 'roll'"),
+        (["--to", "20,0,0", "--time", "2", "--route", "ground", "--bounces", "0"], "--bounces applies to --route bounce"),
+        (["--to", "20,0,0", "--time", "2", "--route", "bounce", "--bounces", "0"], "--bounces must be >= 1"),
+        (["--to", "20,0,0", "--time", "2", "--route", "bounce", "--ground", "none"], "needs a ground"),
+        (["--stop-at", "20,0", "--to", "20,0,0", "--route", "ground"], "--stop-at replaces --to and --time"),
+        (["--to", "20,0,0", "--route", "ground"], "needs --to X,Y,Z and --time T, or --stop-at X,Z"),
+        (["--to", "20,0,0", "--time", "2", "--arrive-speed", "3"], "apply to --route ground, bounce or auto"),
+        (["--to", "20,0,0", "--time", "2", "--route", "ground", "--kick-duration", "0.01"], "--kick-duration applies to --route air"),
+    ],
+)
+def test_bad_route_input_is_one_line_exit_2(argv, message, capsys):
+    with pytest.raises(SystemExit) if "invalid choice" in message else contextlib.nullcontext():
+        status = main(["optimize", "pass", *argv])
+        assert status == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
+
+
+def test_route_is_refused_where_it_has_no_meaning(capsys):
+    assert main(["optimize", "target", "--to", "20,0,0", "--route", "bounce"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "a target has no arrival time" in err and len(err.splitlines()) == 1
+
+
+def test_unreachable_ground_pass_is_reported_infeasible(capsys):
+    status = main(["optimize", "pass", "--to", "60,0,0", "--time", "2", "--route", "ground", "--max-speed", "12"])
+    assert status == 1
+    assert "INFEASIBLE" in capsys.readouterr().out
