@@ -178,9 +178,9 @@ FIT_IPOPT = {"max_iter": 500, "mu_init": 1e-3, "tol": 1e-6}
 #: (by AD) from the same guess (from where Gauss-Newton stopped it found another, implausible,
 #: spin on one of those flights; measured).
 HESSIANS = ("gauss-newton", "exact")
-#: Iterations the Gauss-Newton solve gets. It took 7-35 on 31 of kloppy's 34 Hawk-Eye flights and
-#: the 12 of bench/bench_tracking.py, and crawled to IPOPT's 500 on 3 short flights whose spin the
-#: data barely determine (the exact Hessian: 12-22 there; measured).
+#: Iterations the Gauss-Newton solve gets. It took 7-35 on 17 of the 20 flights of kloppy's first
+#: Hawk-Eye minute and on the 12 of bench/bench_tracking.py, and crawled to IPOPT's 500 on 3 short
+#: flights whose spin the data barely determine (the exact Hessian: 12-22 there; measured).
 GAUSS_NEWTON_ITERATIONS = 60
 #: Full parameter vector of the NLP (user units in the results).
 FULL_NAMES = ("x0", "y0", "z0", "v0", "theta", "beta", "wx", "wy", "wz")
