@@ -92,18 +92,16 @@ def test_glitches_inside_a_flight_are_flagged_as_outliers(track_50hz):
 
 
 def test_a_25_hz_track_with_5_cm_noise_gives_the_kicks():
-    # Speed and elevation within 3 standard errors; the orientation within 3 degrees. Its linearised
-    # standard error is too small when the spin is weakly determined (C_L(S)/S is strongly nonlinear
-    # near S = 0): 30 noisy copies of the 15 rad/s sidespin kick at 25 Hz, 5 cm gave an rms z of 3.3
-    # for beta against 1.0-1.1 for v0 and theta (see the fitting module's docstring).
+    # Speed, elevation and orientation within 3 standard errors. The orientation's came out too small
+    # where the spin is weakly determined (3.2 for the third kick of this track before the lift parameters'
+    # and beta's standard errors came from the profile where the model is far from linear).
     track, truth = synthetic_track(KICKS, DURATION, rate=25.0, noise=0.05, glitches=3, seed=2)
     rows, _ = fit_flights(track, segment(track).flights, noise=0.05)
     kicks = _kicks_of(rows)
     assert len(kicks) == len(truth)
     for row, known in zip(kicks, truth):
         z = _within(row, known)
-        assert z["v0"] < 3.0 and z["theta"] < 3.0, (row["kick"], z)
-        assert abs(row["beta"] - known["beta"]) < 3.0, (row["kick"], row["beta"], known["beta"])
+        assert all(v < 3.0 for v in z.values()), (row["kick"], z)
 
 
 def test_a_ground_projected_track_gives_speed_and_elevation_close_to_the_3d_fit(track_50hz):

@@ -42,8 +42,8 @@ data: its parameters get no standard error. The lift law is strongly nonlinear
 near S = 0 (C_L(S) ~ 0.17 S there, a slope of 2.8 at S ~ 0.08), so a spin the
 data barely see is fitted on the steep part with a linearised standard error
 several times too small (rms z-scores of 1.5 for a kick without spin over 40
-noisy copies at 25 Hz, 5 cm): where the relative curvature along a lift
-parameter's profile direction exceeds :data:`NONLINEARITY_LIMIT`, its standard
+noisy copies at 25 Hz, 5 cm): where the relative curvature along the profile
+direction of a lift parameter or of beta exceeds :data:`NONLINEARITY_LIMIT`, its standard
 error comes from the profile of the sum of squares
 (:meth:`TrajectoryFit._profile_widening`). tests/test_tracking_coverage.py
 checks that 2-standard-error intervals hold the truth about 95 % of the time, in
@@ -145,9 +145,11 @@ PLAUSIBLE_RANGE = {"x0": 10.0, "y0": 2.0, "z0": 10.0, "v0": 40.0, "theta": 90.0,
 #: A parameter whose relative curvature (:meth:`TrajectoryFit._nonlinearity`) exceeds this has its standard
 #: error from the profile of the sum of squares (:meth:`TrajectoryFit._profile_widening`).
 NONLINEARITY_LIMIT = 0.5
-#: The parameters of the Magnus lift, whose law C_L(S) is strongly nonlinear near S = 0: their
-#: linearisation is checked (:meth:`TrajectoryFit._nonlinearity`).
-LIFT_PARAMETERS = ("wx", "wy", "wz", "lift_scale")
+#: The parameters of the Magnus lift, whose law C_L(S) is strongly nonlinear near S = 0, and the
+#: orientation beta, which a sidespin's bend trades against: their linearisation is checked
+#: (:meth:`TrajectoryFit._nonlinearity`). With beta: its largest z-score over 12 kicks of four
+#: noisy 25 Hz tracks 2.7 instead of 3.2 (measured).
+PROFILED_PARAMETERS = ("beta", "wx", "wy", "wz", "lift_scale")
 #: Standard errors from the estimate where the profile is evaluated.
 PROFILE_STEP = 2.0
 #: Gauss-Newton steps refitting the other parameters at each profile point.
@@ -857,8 +859,8 @@ class TrajectoryFit:
         covariance, condition, undetermined = self._covariance(J, r, jacobian[rows], active, (tk, tl))
         out0, rollout = out0.reshape(-1), _prediction(fm, grid.size, jacobian=False)
         every = FULL_NAMES + tuple(f"{scale}_scale" for scale in self.scales)
-        lifting = [k for k, c in enumerate(active) if c < fm.n_q and every[c] in LIFT_PARAMETERS]
-        curvature = self._nonlinearity(rollout, q, tk, tl, out0, rows, J, covariance, active, lifting)
+        profiled = [k for k, c in enumerate(active) if c < fm.n_q and every[c] in PROFILED_PARAMETERS]
+        curvature = self._nonlinearity(rollout, q, tk, tl, out0, rows, J, covariance, active, profiled)
         measured = np.r_[r, out0[-1:] if self.dimension == 2 else []]
         widened = self._profile_widening(
             rollout, q, tk, tl, out0[rows] - measured, rows, J, covariance, active, curvature > NONLINEARITY_LIMIT, sigma,
@@ -991,8 +993,8 @@ class TrajectoryFit:
     ) -> np.ndarray:
         """Per active column: how far the model departs from its linearisation one standard error away (-).
 
-        Measured for the ``checked`` columns (:data:`LIFT_PARAMETERS`, those of the
-        one strongly nonlinear law of a flight), 0 for the others.
+        Measured for the ``checked`` columns (:data:`PROFILED_PARAMETERS`: those of
+        the one strongly nonlinear law of a flight, and beta), 0 for the others.
 
         Along each parameter's linearised profile direction (the parameter moved by
         one standard error, the others by their regression on it,
