@@ -129,3 +129,20 @@ def mode_sequence(
 def labels(legs: Sequence[Leg]) -> list[str]:
     """The legs as ``phase->kind`` strings (the JSON's mode sequence)."""
     return [leg.label() for leg in legs]
+
+
+#: Legs shorter than this (s) are left out when two mode sequences are compared: two guards that cross
+#: within it (a slip and the lift-off that follows it at once, a grip and the roll at the end of a skid)
+#: fire in either order, or as one, for kicks a rounding error apart.
+SHORTEST_LEG = 1e-3
+
+
+def signature(legs: Sequence[Leg]) -> tuple[Phase, ...]:
+    """The phases of ``legs`` that last at least :data:`SHORTEST_LEG`, repeats merged, the last leg's always kept."""
+    phases: list[Phase] = []
+    for k, leg in enumerate(legs):
+        if leg.duration < SHORTEST_LEG and k < len(legs) - 1:
+            continue
+        if not phases or phases[-1] != leg.phase:
+            phases.append(leg.phase)
+    return tuple(phases)

@@ -16,7 +16,8 @@ guess from its exact-event simulation (:mod:`soccer_casadi.optimal.modes`),
 single shooting through that fixed sequence with free leg durations
 (:mod:`soccer_casadi.optimal.hybrid_shooting`) solved by CasADi's SQP method
 (IPOPT where it fails), and the optimum re-simulated with the exact-event
-simulator: ``verified`` checks the same mode sequence, the target within
+simulator: ``verified`` checks the same mode sequence (legs shorter than
+:data:`~soccer_casadi.optimal.modes.SHORTEST_LEG` aside), the target within
 :data:`VERIFY_TOLERANCE` at the arrival time (or the rest spot), and the
 arrival speed. :func:`solve_route` with ``route="auto"`` tries the three and
 returns the cheapest feasible one.
@@ -43,7 +44,7 @@ from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.model.params import ParameterError, Scenario
 from soccer_casadi.optimal.guesses import GridResult, best_guesses, kick_grid, run_grid
 from soccer_casadi.optimal.hybrid_shooting import SURFACE_TOLERANCE, HybridShooting, LegPlan, plan_legs, refined
-from soccer_casadi.optimal.modes import Leg, labels, mode_sequence
+from soccer_casadi.optimal.modes import Leg, labels, mode_sequence, signature
 from soccer_casadi.optimal.problem import KickBounds, _check_point, position_at
 from soccer_casadi.optimal.transcription import QUIET_IPOPT, QUIET_SQP, SQP_MAX_ITER, SolverReport
 from soccer_casadi.simulation.simulator import Simulator
@@ -552,7 +553,8 @@ class RouteProblem:
         legs = self.legs_of(trajectory)
         planned = labels(solution.legs)
         found = labels(legs) if legs is not None else ["(no rest)"]
-        verified = {"modes": _check(found == planned, planned=" ".join(planned), simulated=" ".join(found))}
+        same = legs is not None and signature(legs) == signature(solution.legs)
+        verified = {"modes": _check(same, planned=" ".join(planned), simulated=" ".join(found))}
         verified["route"] = _check(legs is not None and follows_route(legs, self.route, self.bounces, self.to_rest),
                                    touchdowns=touchdown_count(legs) if legs else -1)
         if self.to_rest:
