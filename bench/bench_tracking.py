@@ -10,7 +10,7 @@ Measured in one process:
   verifier once per model), in a fresh process;
 * warm: the same again, every solver cached (what each kick costs once a match
   is under way): per-kick median, and where a kick's time goes (cProfile over
-  the warm fits: the IPOPT solve, the covariance, the lift parameters'
+  the warm fits: the IPOPT solve, the covariance, beta's and the lift parameters'
   nonlinearity check and profile, the CVODES verification and landing);
 * SciPy baseline on the same flights: ``least_squares`` (soft-L1 loss, the same
   loss scale, trust-region reflective, finite-difference Jacobian) over
@@ -72,8 +72,8 @@ def _fit_all(track, flights) -> tuple[float, list]:
 PARTS = {
     "IPOPT solve": "solve",
     "covariance (Huber, SVD)": "_covariance",
-    "lift nonlinearity check": "_nonlinearity",
-    "lift profile": "_profile_widening",
+    "beta and lift nonlinearity check": "_nonlinearity",
+    "beta and lift profile": "_profile_widening",
     "CVODES verification and landing": "_verify",
     "landing continuation": "_landing",
 }
