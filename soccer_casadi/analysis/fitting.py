@@ -263,9 +263,11 @@ class FitResult:
         ``theta, beta`` (degrees; beta in (-180, 180]), ``wx, wy, wz`` (rad/s),
         ``drag_scale, lift_scale`` (-), ``t_kick`` (s).
     values, standard_errors : numpy.ndarray
-        Estimates and standard errors in the units above.
+        Estimates and standard errors in the units above; the standard error is
+        NaN (``None`` in :meth:`as_dict`) for a parameter held at the bound of its
+        box or not determined by the data (a singular direction of the Jacobian).
     covariance : numpy.ndarray
-        Covariance in the units above.
+        Covariance in the units above (NaN rows and columns for those parameters).
     t0 : float
         Kick time t_k (s) the estimated state refers to.
     residual_rms : float
