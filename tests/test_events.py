@@ -167,3 +167,57 @@ def test_samples_are_the_whole_output_grid_plus_the_events(dt):
     on_grid = np.array([t for t in trajectory.t[1:] if t not in event_times])
     np.testing.assert_allclose(on_grid, grid[grid <= trajectory.t[-1] + 1e-12], rtol=0, atol=1e-12)
     assert np.all(np.diff(trajectory.t) >= 0)
+
+
+class _AnalyticGuards:
+    """A stand-in for a phase stepper whose state is time and whose guards are given functions of it."""
+
+    def __init__(self, guards):
+        self.guards = guards  # (value, rate) functions of t
+        self.calls = 0
+
+    def state(self, t):
+        return (np.array([t]), np.array([g(t) for g, _ in self.guards]), np.array([r(t) for _, r in self.guards]))
+
+    def advance(self, x, p, t0, h):
+        self.calls += 1
+        return self.state(float(x[0]) + h)
+
+
+def _first_zero(guards, a=0.0, b=1.0):
+    from soccer_casadi.simulation.simulator import _Run
+
+    stepper = _AnalyticGuards(guards)
+    run = _Run.__new__(_Run)
+    run.p = np.zeros(0)
+    x_a, g_a, r_a = stepper.state(a)
+    x_b, g_b, r_b = stepper.state(b)
+    crossed = [j for j in range(len(guards)) if g_b[j] <= 0.0]
+    j, tau, x = run._guard_root(stepper, crossed, a, 0.0, b - a, (g_a, r_a), (g_b, r_b, x_b), (a, x_a))
+    return j, a + tau, float(x[0]), stepper
+
+
+def test_two_guards_crossing_in_one_interval_give_the_earlier_zero_on_its_fired_side():
+    late = (lambda t: 0.8 - t, lambda t: -1.0)
+    early = (lambda t: np.cos(3.0 * t) - 0.5, lambda t: -3.0 * np.sin(3.0 * t))  # zero at pi / 9
+    j, t, x, _ = _first_zero([late, early])
+    assert j == 1
+    assert t == x
+    assert 0.0 <= t - np.pi / 9 <= 1e-12
+    assert early[0](t) <= 0.0 < late[0](t)
+
+
+def test_a_guard_flat_on_its_fired_side_is_closed_without_bisecting_the_bracket():
+    """The stick guard's shape: slip^2 - grip^2 with the slip gone (flat at -grip^2) past the zero."""
+    grip, k, end = 0.015, 40.0, 0.3
+
+    def value(t):
+        return k * max(end - t, 0.0) ** 2 - grip**2
+
+    def rate(t):
+        return -2.0 * k * max(end - t, 0.0)
+
+    j, t, x, stepper = _first_zero([(value, rate)])
+    zero = end - grip / np.sqrt(k)
+    assert j == 0 and 0.0 <= t - zero <= 1e-12 and value(t) <= 0.0
+    assert stepper.calls <= 12

@@ -1,15 +1,21 @@
 """Integrate the hybrid model with CasADi's integrators and exact event location.
 
 Each phase is integrated with CasADi's ``cvodes`` (Adams; ODE phases) or
-``idas`` (the rolling DAE) on the phase's grid of check points, spaced by its
-``max_step`` (:data:`~soccer_casadi.model.hybrid.FLIGHT_MAX_STEP`,
+``idas`` (the rolling DAE) in steps of its ``max_step``
+(:data:`~soccer_casadi.model.hybrid.FLIGHT_MAX_STEP`,
 :data:`~soccer_casadi.model.hybrid.ROLL_MAX_STEP`, a
 :data:`~soccer_casadi.model.hybrid.CONTACT_STEPS_PER_PERIOD`-th of the contact
-period). One integrator call covers a chunk of check points (as many as the
-last segment of the same phase took, 8 at first, then twice as many each call,
-up to 64; a power of two) and returns the state at each, and one mapped guard
-Function in the same call gives the values and rates of all the phase's guards
-there. Every guard is checked on every interval between check points:
+period), and the guards are checked on a grid of :data:`CHECKS_PER_STEP` check
+points a step, from the phase's start. One integrator call covers a chunk of
+check points and returns the state at each (CVODES's dense output: no extra
+steps), and one mapped guard Function in the same call gives the values and
+rates of all the phase's guards there. A chunk is as long as the last segment
+of the same phase took (8 steps at first), then twice as long each call, up to
+:data:`LONGEST_CHUNK` steps, but ends at the first check point past
+:data:`CHUNK_MARGIN` times the time the guards' quadratic extrapolation puts
+their next crossing at: integration past an event is wasted, and costly where
+a phase turns stiff past it (CONTACT once the slip has died, IDAS through the
+ball's stop). Every guard is checked on every interval between check points:
 
 * a guard that was positive and is not any more has crossed: the crossing is
   bracketed;
@@ -20,28 +26,34 @@ there. Every guard is checked on every interval between check points:
 * a guard that is not armed (just fired, or started negative) is watched for an
   interior maximum above zero in the same way.
 
-Sign changes are closed first; extrema are looked for only before the earliest
-of them, so no search integrates past an event.
+A rate whose change of its guard over the interval is rounding (a constant
+guard's) turns no extremum. The sign changes of one interval are closed
+together (the first zero of their minimum); extrema are looked for only before
+that, so no search integrates past an event.
 
-Why no event is skipped: the check points are the same grid, relative to the
-phase's start, as the internal steps of the step-by-step scheme this replaced
-(which restarted the integrator at each one and checked the guards there);
-only the integrator is no longer restarted between them, and the guards are
-checked at all of them, with the same tests. A guard is therefore missed only
-if it has two extrema inside one ``max_step``, the bound the step sizes of
-:mod:`soccer_casadi.model.hybrid` are chosen for; a single extremum shows as a
-sign change of the guard's rate between two check points.
+Why no event is skipped: the check points include the grid, relative to the
+phase's start, of the internal steps of the step-by-step scheme this replaced
+(which restarted the integrator at each one and checked the guards there), and
+the guards are checked at all of them with the same tests. A guard is
+therefore missed only if it has two extrema inside one check interval (a
+:data:`CHECKS_PER_STEP`-th of the ``max_step`` the step sizes of
+:mod:`soccer_casadi.model.hybrid` are chosen for); a single extremum shows as
+a sign change of the guard's rate between two check points.
 
-Brackets are closed by safeguarded Newton iteration to 1e-12 s, started from
-the root of the cubic Hermite interpolant of the guard between the two check
-points; each iterate is integrated from the check point before the crossing,
-or from the bracket's latest positive end once there is one (forward, over
-ever shorter spans). Output samples are integrated separately, from the last
-check point before them (and on from one another on the output grid when
-``dt`` < ``max_step``), and never feed back: the check grid and the chunks
-depend only on the phase's start, the run's earlier segments and ``t_end``, so
-the events (and every state the events are computed from) are bitwise the
-same for any output sampling ``dt``.
+Brackets are closed by safeguarded Newton iteration to 1e-12 s
+(:meth:`_Run._guard_root`), started from the root of the cubic Hermite
+interpolant of the guards on the bracketing check interval, nudged to the
+fired side; the search stops at an iterate on the fired side whose Newton step
+back is below half the tolerance, so a root typically costs two integrations
+(one from the check point, one of ~1e-11 s from the first iterate). Iterates
+are integrated from the check point before the crossing (from the segment's
+start in its first step, as the step-by-step scheme did), then from the
+latest iterate on either side of the root. Output samples are integrated
+separately, from the last step point before them (and on from one another on
+the output grid when ``dt`` < ``max_step``), and never feed back: the check
+grid and the chunks depend only on the phase's start, the run's earlier
+segments and ``t_end``, so the events (and every state the events are
+computed from) are bitwise the same for any output sampling ``dt``.
 
 After an event that keeps the phase (an apex, a passive mark), the guards that
 were disarmed before it and its own stay disarmed until they are positive
@@ -81,6 +93,12 @@ MAX_EVENTS = 10_000
 #: each further call of the same phase segment takes twice as many.
 FIRST_CHUNK = 8
 LONGEST_CHUNK = 64
+#: Check points per ``max_step``: the guards are tested at each (in the same integrator
+#: call, from its dense output), so a bracket is this much shorter than a step.
+CHECKS_PER_STEP = 8
+#: A chunk ends at the first check point past this many times the predicted time of
+#: the next crossing (:func:`_predicted_crossing`).
+CHUNK_MARGIN = 2.0
 #: Output samples in one integrator call at most.
 LONGEST_SAMPLE_RUN = 512
 #: Samples per call of the mapped output Functions (accelerations and forces).
@@ -576,11 +594,17 @@ class _Run:
     ) -> tuple[float, np.ndarray, int | None, set[int], tuple[list[float], list[np.ndarray]]]:
         """Integrate one phase from (t, x) to its first event or to ``t_end``, chunk by chunk.
 
-        The first chunk has room for as many check points as the last segment of
+        The check points are :data:`CHECKS_PER_STEP` a ``max_step``, from the
+        phase's start. A chunk has room for as many steps as the last segment of
         the same phase in this run took (:data:`FIRST_CHUNK` if none), each further
-        one twice as many, up to :data:`LONGEST_CHUNK`; a chunk is a power of two
-        long, and a step shorter than ``max_step`` up to ``t_end`` is its own.
-        All of this depends on the phase's start and ``t_end`` only.
+        one twice as many, up to :data:`LONGEST_CHUNK`; it ends early, at the first
+        check point past :data:`CHUNK_MARGIN` times the time the guards' values, rates and
+        curvature (from the last check interval) put their earliest crossing at
+        (:func:`_predicted_crossing`): integrating past an event is wasted work,
+        and costly where the phase turns stiff past it (CONTACT once the slip has
+        died). Chunk sizes are from :data:`_RUN_SIZES` (one integrator each), and
+        a step shorter than the check spacing up to ``t_end`` is its own. All of
+        this depends on the phase's start and ``t_end`` only.
 
         Parameters
         ----------
@@ -603,50 +627,55 @@ class _Run:
         t, x, hit, disarmed, checks
             The event time (s) and state, or ``t_end`` and the state there; the
             index of the guard that fired, or None; the guards not armed at the
-            event or the end; the check points passed, as a list of times (s) and a
+            event or the end; the step points passed (the start and every
+            :data:`CHECKS_PER_STEP`-th check point), as a list of times (s) and a
             list of states.
         """
         g, r = start
         phase = stepper.phase_model.phase
-        max_step = stepper.phase_model.max_step
-        n = 1 << max(self._intervals.get(phase, FIRST_CHUNK) - 1, 0).bit_length()
+        spacing = stepper.phase_model.max_step / CHECKS_PER_STEP
+        n = CHECKS_PER_STEP << max(self._intervals.get(phase, FIRST_CHUNK) - 1, 0).bit_length()
         checks: tuple[list[float], list[np.ndarray]] = ([t], [x])
+        done = 0  # check points passed in this segment
+        previous = None  # guard rates one check interval before t
         while t < t_end:
-            times = []
-            t_next = t
-            while len(times) < min(n, LONGEST_CHUNK) and t_end - t_next >= max_step:
-                t_next = t_next + max_step
-                times.append(t_next)
-            if times:
-                # The largest power of two that fits: the chunk sizes stay few (one integrator each).
-                times = times[: 1 << (len(times).bit_length() - 1)]
+            room = min(n, LONGEST_CHUNK * CHECKS_PER_STEP, int((t_end - t) // spacing))
+            if room > 0:
+                count = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, room) - 1]
+                due = CHUNK_MARGIN * _predicted_crossing(g, r, previous, disarmed, spacing)
+                if due < count:
+                    count = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, due)]
                 try:
-                    states, values, rates = stepper.chunk(x, self.p, t, max_step, len(times))
+                    states, values, rates = stepper.chunk(x, self.p, t, spacing, count)
                 except SimulationError:
-                    if len(times) == 1:
+                    if count <= CHECKS_PER_STEP:
                         raise
                     # The failure may lie past an event, where the phase no longer holds:
-                    # half the chunk again, down to one check interval (as the step-by-step
+                    # half the chunk again, down to one step (as the step-by-step
                     # scheme integrated), where a failure is the simulation's.
-                    n = len(times) // 2
+                    n = count // 2
                     continue
+                times = (t + spacing * np.arange(1, count + 1)).tolist()
+                first = (-(done + 1)) % CHECKS_PER_STEP
             else:
-                h = t_end - t
-                times = [t + h]
-                x_end, g_end, r_end = stepper.advance(x, self.p, t, h)
+                times = [t_end]
+                x_end, g_end, r_end = stepper.advance(x, self.p, t, t_end - t)
                 states, values, rates = x_end[:, None], g_end[:, None], r_end[:, None]
-            hit = self._scan(stepper, t, x, times, states, (g, r), (values, rates), disarmed)
+                first = 0
+            hit = self._scan(stepper, t, x, times, states, (g, r), (values, rates), disarmed, done, checks)
+            passed = len(times) if hit is None else hit[3]
+            # the step points are where samples and root searches start from
+            checks[0].extend(times[first:passed:CHECKS_PER_STEP])
+            checks[1].extend(states[:, first:passed:CHECKS_PER_STEP].T)
             if hit is not None:
                 t_event, x_event, j, k = hit
-                checks[0].extend(times[:k])
-                checks[1].extend(states[:, :k].T)
                 self._intervals[phase] = len(checks[0])
                 disarmed = {i for i in disarmed if not np.any(values[i, :k] > 0.0)}
                 return t_event, x_event, j, disarmed, checks
-            checks[0].extend(times)
-            checks[1].extend(states.T)
             disarmed = {j for j in disarmed if not np.any(values[j] > 0.0)}
+            previous = rates[:, -2] if len(times) > 1 else r
             t, x, g, r = times[-1], states[:, -1], values[:, -1], rates[:, -1]
+            done += len(times)
             if progress is not None:
                 progress(min(t / t_end, 1.0))
             n = 2 * n
@@ -662,12 +691,17 @@ class _Run:
         start: tuple[np.ndarray, np.ndarray],
         end: tuple[np.ndarray, np.ndarray],
         disarmed: set[int],
+        done: int,
+        steps: tuple[list[float], list[np.ndarray]],
     ) -> tuple[float, np.ndarray, int, int] | None:
         """The first event in a chunk: (time (s), state, guard index, interval index) or None.
 
         Finds, vectorised over the chunk, the intervals between check points where
         some guard crossed or may have (an interior extremum), and examines them in
-        order with :meth:`first_crossing`.
+        order with :meth:`first_crossing`, integrating from the check point
+        before each, or in the segment's first step from its start, the first of
+        ``steps`` (the segment had passed ``done`` check points at the chunk's
+        start).
         """
         (g, r), (values, rates) = start, end
         ng, n = values.shape
@@ -680,15 +714,19 @@ class _Run:
             armed[j, 1:] = np.logical_or.accumulate(values[j, :-1] > 0.0)
             armed[j, 0] = False
         live = armed & (g0 > 0.0)
-        falls, rises = r0 < 0.0, r0 > 0.0
         down = g1 <= 0.0
-        candidate = np.where(live, down | (falls & (r1 > 0.0)), down & rises & (r1 < 0.0))
+        minimum, maximum = _turns(g0, r0, g1, r1, np.diff(np.concatenate([[t], times])))
+        candidate = np.where(live, down | minimum, down & maximum)
         for k in np.flatnonzero(candidate.any(axis=0)):
             t0 = t if k == 0 else times[k - 1]
             x0 = x if k == 0 else states[:, k - 1]
             h = times[k] - t0
+            # in the first step, from the segment's start (exact); then from the check point
+            origin = (t0, x0) if done + k >= CHECKS_PER_STEP else (steps[0][0], steps[1][0])
             not_armed = {j for j in range(len(g)) if not armed[j, k]}
-            hit = self.first_crossing(stepper, t0, x0, h, (g0[:, k], r0[:, k]), (g1[:, k], r1[:, k], states[:, k]), not_armed)
+            hit = self.first_crossing(
+                stepper, t0, x0, h, (g0[:, k], r0[:, k]), (g1[:, k], r1[:, k], states[:, k]), not_armed, origin
+            )
             if hit is not None:
                 j, tau, x_event = hit
                 return t0 + tau, x_event, j, k
@@ -703,65 +741,67 @@ class _Run:
         start: tuple[np.ndarray, np.ndarray],
         end: tuple[np.ndarray, np.ndarray, np.ndarray],
         disarmed: set[int],
+        origin: tuple[float, np.ndarray] | None = None,
     ) -> tuple[int, float, np.ndarray] | None:
         """The earliest guard crossing in (0, h]: (guard index, tau (s after t0), state) or None.
 
         ``start`` holds the guard values and rates at (t0, x0), ``end`` those at
-        t0 + h and the state there. The sign changes are closed first; a guard's
-        interior extremum is then looked for only before the earliest of them
-        (where its rate already changed sign), so no root search integrates past
-        an event into a region the phase does not hold in.
+        t0 + h and the state there; ``origin`` is the (time (s), state) the searches
+        integrate from, at or before t0 ((t0, x0) if None). The guards that changed
+        sign are closed together, as the first zero of their minimum; the other
+        guards are tested at that root: a guard's interior extremum is looked for
+        only before it, so no root search integrates past an event into a region
+        the phase does not hold in.
         """
         (g0, r0), (g1, r1, x1) = start, end
+        origin = (t0, x0) if origin is None else origin
+        live = [g0[j] > 0.0 and j not in disarmed for j in range(len(g0))]
+        crossed = [j for j in range(len(g0)) if live[j] and g1[j] <= 0.0]
         best = None
+        span, g_end, rate_end, x_end = h, g1, r1, x1
+        if crossed:
+            best = self._guard_root(stepper, crossed, t0, 0.0, h, (g0, r0), (g1, r1, x1), origin)
+            span, x_end = best[1], best[2]
+            g_end, rate_end = stepper.guard_state(t0 + span, x_end, self.p)
+        minimum, maximum = _turns(g0, r0, g_end, rate_end, span)
         for j in range(len(g0)):
-            if g0[j] > 0.0 and j not in disarmed and g1[j] <= 0.0:
-                tau, x_event = self._guard_root(stepper, j, t0, 0.0, h, (g0[j], r0[j], x0), (g1[j], r1[j], x1))
-                if best is None or tau < best[1]:
-                    best = (j, tau, x_event)
-        for j in range(len(g0)):
-            live = g0[j] > 0.0 and j not in disarmed
-            if not ((live and g1[j] > 0.0 and r0[j] < 0.0 and r1[j] > 0.0) or (not live and g1[j] <= 0.0 and r0[j] > 0.0 and r1[j] < 0.0)):
+            if best is not None and j == best[0]:
                 continue
-            span, g_end, rate_end, x_end = h, g1[j], r1[j], x1
-            if best is not None:
-                span, x_end = best[1], best[2]
-                values, rates = stepper.guard_state(t0 + span, x_end, self.p)
-                g_end, rate_end = values[j], rates[j]
             bracket = None
-            if live and g_end <= 0.0:
-                bracket = (0.0, span, (g0[j], r0[j], x0), (g_end, rate_end, x_end))
-            elif (rate_end > 0.0) != (r0[j] > 0.0):
+            if live[j] and g_end[j] <= 0.0 and j not in crossed:
+                bracket = (0.0, span, (g0, r0), (g_end, rate_end, x_end), origin)
+            elif (live[j] and minimum[j]) or (not live[j] and g_end[j] <= 0.0 and maximum[j]):
                 # One extremum before the end: located; a minimum at or below zero, or a
                 # maximum above it with the guard at or below zero at the end, is a crossing.
-                tau_x, x_x, g_x, r_x = self._rate_root(stepper, j, t0, x0, span, r0[j], rate_end)
-                if live and g_x[j] <= 0.0:
-                    bracket = (0.0, tau_x, (g0[j], r0[j], x0), (g_x[j], r_x[j], x_x))
-                elif not live and g_x[j] > 0.0 and g_end <= 0.0:
-                    bracket = (tau_x, span, (g_x[j], r_x[j], x_x), (g_end, rate_end, x_end))
+                tau_x, x_x, g_x, r_x = self._rate_root(stepper, j, t0, span, r0[j], rate_end[j], origin)
+                if live[j] and g_x[j] <= 0.0:
+                    bracket = (0.0, tau_x, (g0, r0), (g_x, r_x, x_x), origin)
+                elif not live[j] and g_x[j] > 0.0:
+                    bracket = (tau_x, span, (g_x, r_x), (g_end, rate_end, x_end), (t0 + tau_x, x_x))
             if bracket is None:
                 continue
-            tau, x_event = self._guard_root(stepper, j, t0, *bracket)
-            if best is None or tau < best[1]:
-                best = (j, tau, x_event)
+            hit = self._guard_root(stepper, [j], t0, *bracket)
+            if best is None or hit[1] < best[1]:
+                best = hit
         return best
 
     def _rate_root(
-        self, stepper: PhaseStepper, j: int, t0: float, x0: np.ndarray, h: float, r0: float, r1: float
+        self, stepper: PhaseStepper, j: int, t0: float, h: float, r0: float, r1: float, origin: tuple[float, np.ndarray]
     ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-        """Where guard j's rate changes sign in (0, h): Illinois regula falsi, to 1e-9 s.
+        """Where guard j's rate changes sign in (0, h) after t0: Illinois regula falsi, to 1e-9 s.
 
-        Each iterate is integrated from the latest one on the side of the start
-        (forward, over ever shorter spans). Returns (tau, state, guard values,
-        guard rates) there.
+        Each iterate is integrated from ``origin`` (time (s), state, at or before
+        t0), then from the latest iterate on the side of the start (forward, over
+        ever shorter spans). Returns (tau, state, guard values, guard rates) there.
         """
-        a, b, ra, rb, xa = 0.0, h, r0, r1, x0
+        a, b, ra, rb = 0.0, h, r0, r1
+        ts, xs = origin
         side = 0
         for _ in range(_MAX_ROOT_ITERATIONS):
             c = b - rb * (b - a) / (rb - ra) if rb != ra else 0.5 * (a + b)
             if not a < c < b:
                 c = 0.5 * (a + b)
-            xc, _, r = stepper.advance(xa, self.p, t0 + a, c - a)
+            xc, _, r = stepper.advance(xs, self.p, ts, t0 + c - ts)
             rc = r[j]
             if (rc > 0) == (rb > 0):
                 b, rb = c, rc
@@ -769,46 +809,92 @@ class _Run:
                     ra *= 0.5
                 side = -1
             else:
-                a, ra, xa = c, rc, xc
+                a, ra, ts, xs = c, rc, t0 + c, xc
                 if side == 1:
                     rb *= 0.5
                 side = 1
             if b - a < 1e-9:
                 break
         tau = 0.5 * (a + b)
-        return (tau, *stepper.advance(xa, self.p, t0 + a, tau - a))
+        return (tau, *stepper.advance(xs, self.p, ts, t0 + tau - ts))
 
     def _guard_root(
-        self, stepper: PhaseStepper, j: int, t0: float, a: float, b: float, at_a: tuple, at_b: tuple
-    ) -> tuple[float, np.ndarray]:
-        """Close a bracket g(a) > 0 >= g(b) by safeguarded Newton; returns (tau, state).
+        self,
+        stepper: PhaseStepper,
+        guards: list[int],
+        t0: float,
+        a: float,
+        b: float,
+        at_a: tuple[np.ndarray, np.ndarray],
+        at_b: tuple[np.ndarray, np.ndarray, np.ndarray],
+        origin: tuple[float, np.ndarray],
+    ) -> tuple[int, float, np.ndarray]:
+        """The first zero in (t0 + a, t0 + b] of the ``guards``, all > 0 at a and some <= 0 at b.
 
-        ``at_a`` and ``at_b`` are (g, dg/dt, state) at a and b. The first iterate
-        is the root of the cubic Hermite interpolant of g on [a, b]; each iterate
-        is integrated from the bracket's positive end a (forward, over ever shorter
-        spans once the first is near the root). Newton steps are nudged 0.4
-        tolerance past the root so that the bracket closes from both sides; the
-        returned state is on the fired side.
+        ``at_a`` holds every guard's value and rate at a, ``at_b`` those at b and
+        the state there; ``origin`` is the (time (s), state) the first iterate is
+        integrated from, at or before t0 + a. The search is safeguarded Newton on
+        the bracket of the guards' minimum: the first iterate is the earliest root
+        of the guards' cubic Hermite interpolants on [a, b], nudged as below; each further one is
+        integrated from the latest iterate on the positive side (all guards > 0),
+        or from ``origin`` before there is one, or back from the fired end once
+        that is an iterate and four times nearer. From an iterate on the fired side
+        the next is the latest Newton root of the fired guards; from one on the
+        positive side, the earliest zero of the guards' quadratic extrapolations
+        (their curvature from the two latest positive iterates; Newton without
+        them); both nudged 0.4 tolerance past the root, to the fired side. The
+        search ends at an iterate on the fired side whose Newton steps back are all
+        at most half the tolerance (the first zero lies within the tolerance before
+        it), or once the bracket is shorter than the tolerance. A step that leaves
+        the bracket (a guard flat on the fired side) is replaced by the one from
+        the positive end, then by the root of the minimum's Hermite cubic on the
+        bracket, or by the bracket's midpoint if these did not halve it in two
+        iterations.
+
+        Returns
+        -------
+        j, tau, x
+            The guard that fired (the one whose zero is the earliest), the time
+            (s after t0) and the state there, on the fired side.
         """
-        xa, xb = at_a[2], at_b[2]
-        tau = _hermite_root(a, b, at_a[0], at_a[1], at_b[0], at_b[1])
-        nudge = 0.4 * EVENT_TIME_TOLERANCE
+        tolerance = EVENT_TIME_TOLERANCE
+        nudge = 0.4 * tolerance
+        ga, ra = at_a[0][guards], at_a[1][guards]
+        gb, rb, xb = at_b[0][guards], at_b[1][guards], at_b[2]
+        ts, xs = origin
+        tau = min(_hermite_root(a, b, ga[i], ra[i], gb[i], rb[i]) for i in range(len(guards)) if gb[i] <= 0.0) + nudge
+        previous = None  # (time, rates) of the positive iterate before a
+        searched = False  # b is an iterate's
+        lengths = [math.inf, b - a]
         for _ in range(_MAX_ROOT_ITERATIONS):
-            if not a < tau < b:
-                tau = 0.5 * (a + b)
-            x, g, r = stepper.advance(xa, self.p, t0 + a, tau - a)
-            if g[j] > 0.0:
-                a, xa = tau, x
+            if searched and b - tau < 0.25 * (t0 + tau - ts):
+                # much nearer the fired end than the positive one: back from there
+                x, g, r = stepper.advance(xb, self.p, t0 + b, tau - b)
             else:
-                b, xb = tau, x
-            if b - a <= EVENT_TIME_TOLERANCE:
+                x, g, r = stepper.advance(xs, self.p, ts, t0 + tau - ts)
+            g, r = g[guards], r[guards]
+            if g.min() > 0.0:
+                previous = (a, ra)
+                a, ga, ra, ts, xs = tau, g, r, t0 + tau, x
+                tau = math.inf
+            else:
+                b, gb, rb, xb, searched = tau, g, r, x, True
+                back = _newton_back(g, r)
+                if back <= 0.5 * tolerance:
+                    break
+                tau = b - back + nudge
+            if b - a <= tolerance:
                 break
-            if r[j] < 0:
-                step = -g[j] / r[j]
-                tau = tau + step + math.copysign(nudge, step if step != 0 else 1.0)
-            else:
-                tau = 0.5 * (a + b)
-        return b, xb
+            if not a < tau < b:
+                curvature = 0.0 if previous is None else (ra - previous[1]) / (a - previous[0])
+                tau = a + min(_first_zero(ga[i], ra[i], curvature[i] if previous else 0.0) for i in range(len(guards))) + nudge
+            if not a < tau < b:
+                k, m = int(np.argmin(ga)), int(np.argmin(gb))
+                tau = _hermite_root(a, b, ga[k], ra[k], gb[m], rb[m]) if b - a <= 0.5 * lengths[-2] else 0.5 * (a + b)
+                lengths.append(b - a)
+        fired = [i for i in range(len(guards)) if gb[i] <= 0.0]
+        first = max(fired, key=lambda i: (gb[i] / rb[i] if rb[i] < 0.0 else math.inf, -i))
+        return guards[first], b, xb
 
     # -- events and samples --------------------------------------------------
     def fire(self, pm: PhaseModel, j: int, t: float, x: np.ndarray, disarmed: frozenset[int] | set[int] = frozenset()):
@@ -865,7 +951,7 @@ class _Run:
             done += 1
             # With dt >= max_step the next sample has a check point of its own after this one.
             while done < len(times) and dt < stepper.phase_model.max_step:
-                n = 1 << (min(len(times) - done, LONGEST_SAMPLE_RUN).bit_length() - 1)
+                n = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, min(len(times) - done, LONGEST_SAMPLE_RUN)) - 1]
                 states = stepper.samples(x, self.p, times[done - 1], dt, n)
                 self.times.extend(times[done : done + n])
                 self.states.extend(states.T)
@@ -898,6 +984,62 @@ class _Run:
                     forces[name][block] = value.T[: len(block)]
         parameters = dict(zip(model.layout.names, (float(v) for v in self.p)))
         return Trajectory(t, state, phase, acceleration, forces, tuple(self.events), parameters)
+
+
+#: Relative change of a guard that is rounding (8 ulps).
+_ROUNDING = 8.0 * float(np.finfo(float).eps)
+#: Points per integrator call of a chunk or a run of samples: 2^k and 3 2^k (one integrator each).
+_RUN_SIZES = sorted(m << k for m in (1, 3) for k in range(10) if m << k <= max(LONGEST_SAMPLE_RUN, LONGEST_CHUNK * CHECKS_PER_STEP))
+
+
+def _predicted_crossing(g: np.ndarray, r: np.ndarray, previous: np.ndarray | None, disarmed: set[int], h: float) -> float:
+    """Check intervals of ``h`` s from now to the earliest zero of the armed guards' quadratic extrapolations.
+
+    ``g`` and ``r`` are the guard values and rates now, ``previous`` the rates one
+    interval earlier (their difference gives the curvature; none: linear), or None.
+    A falling guard whose parabola does not reach zero (the ball's speed squared,
+    slowed less as drag falls) counts its tangent's zero instead. Infinite if no
+    armed positive guard's extrapolation reaches zero. Only the
+    chunk sizes depend on it, never which events are found.
+    """
+    earliest = math.inf
+    for j in range(len(g)):
+        if j in disarmed or not g[j] > 0.0:
+            continue
+        curvature = 0.0 if previous is None else (r[j] - previous[j]) * h
+        zero = _first_zero(g[j], r[j] * h, curvature)
+        # a falling guard whose parabola turns up before zero: the tangent's zero (earlier)
+        earliest = min(earliest, zero if zero < math.inf or curvature == 0.0 else _first_zero(g[j], r[j] * h, 0.0))
+    return earliest
+
+
+def _first_zero(g: float, rate: float, curvature: float) -> float:
+    """The smallest s > 0 with g + rate s + curvature s^2 / 2 = 0, or inf if there is none."""
+    if curvature == 0.0:
+        return -g / rate if rate < 0.0 else math.inf
+    discriminant = rate * rate - 2.0 * curvature * g
+    if discriminant < 0.0:
+        return math.inf
+    root = math.sqrt(discriminant)
+    return min((s for s in ((-rate - root) / curvature, (-rate + root) / curvature) if s > 0.0), default=math.inf)
+
+
+def _newton_back(g: np.ndarray, r: np.ndarray) -> float:
+    """The longest Newton step back (s) to the zero of a guard on its fired side (g <= 0, falling); inf if none falls."""
+    steps = [gi / ri for gi, ri in zip(g.tolist(), r.tolist()) if gi <= 0.0 and ri < 0.0]
+    return max(steps) if steps else math.inf
+
+
+def _turns(g0: np.ndarray, r0: np.ndarray, g1: np.ndarray, r1: np.ndarray, h) -> tuple[np.ndarray, np.ndarray]:
+    """Where guards have a minimum (rate from - to +) or a maximum (+ to -) inside intervals of ``h`` s.
+
+    ``g0``, ``r0`` and ``g1``, ``r1`` are the guard values and rates at the intervals'
+    ends. A rate that would change its guard over the interval by no more than
+    rounding (a constant guard's rate, ~1e-30 for the normal force of a ball
+    rolling on level ground) counts as zero: it turns no extremum.
+    """
+    noise = _ROUNDING * np.maximum(np.abs(g0), np.abs(g1)) / h
+    return (r0 < -noise) & (r1 > noise), (r0 > noise) & (r1 < -noise)
 
 
 def _hermite_root(a: float, b: float, ga: float, ra: float, gb: float, rb: float) -> float:
