@@ -137,12 +137,16 @@ def labels(legs: Sequence[Leg]) -> list[str]:
 SHORTEST_LEG = 1e-3
 
 
+def significant(legs: Sequence[Leg]) -> list[Leg]:
+    """The legs that last at least :data:`SHORTEST_LEG` (a kick level to 1e-16 degrees flies for 1e-18 s
+    before it touches down), the last one always kept."""
+    return [leg for k, leg in enumerate(legs) if leg.duration >= SHORTEST_LEG or k == len(legs) - 1]
+
+
 def signature(legs: Sequence[Leg]) -> tuple[Phase, ...]:
-    """The phases of ``legs`` that last at least :data:`SHORTEST_LEG`, repeats merged, the last leg's always kept."""
+    """The phases of the :func:`significant` legs, repeats merged."""
     phases: list[Phase] = []
-    for k, leg in enumerate(legs):
-        if leg.duration < SHORTEST_LEG and k < len(legs) - 1:
-            continue
+    for leg in significant(legs):
         if not phases or phases[-1] != leg.phase:
             phases.append(leg.phase)
     return tuple(phases)

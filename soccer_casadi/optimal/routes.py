@@ -34,7 +34,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from functools import cached_property
+from typing import Callable, Sequence
 
 import casadi as ca
 import numpy as np
@@ -44,7 +45,7 @@ from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.model.params import ParameterError, Scenario
 from soccer_casadi.optimal.guesses import GridResult, best_guesses, kick_grid, run_grid
 from soccer_casadi.optimal.hybrid_shooting import SURFACE_TOLERANCE, HybridShooting, LegPlan, plan_legs, refined
-from soccer_casadi.optimal.modes import Leg, labels, mode_sequence, signature
+from soccer_casadi.optimal.modes import Leg, labels, mode_sequence, signature, significant
 from soccer_casadi.optimal.problem import KickBounds, _check_point, position_at
 from soccer_casadi.optimal.transcription import QUIET_IPOPT, QUIET_SQP, SQP_MAX_ITER, SolverReport
 from soccer_casadi.simulation.simulator import Simulator
@@ -62,8 +63,8 @@ MAX_LEG = 60.0
 #: the dual one looser, 1e-6, because the limited-memory Hessian stalls at 4e-7 on the ground pass
 #: (measured; the primal residual was 1e-14 there).
 ROUTE_SQP_TOLERANCES = {"tol_pr": 1e-10, "tol_du": 1e-6}
-#: Iteration limit of the IPOPT fallback (it converged in 30-50 on the bouncing passes where it converged).
-IPOPT_MAX_ITER = 100
+#: Iteration limit of the IPOPT fallback (it took 47-117 on the bouncing pass of the tests, measured).
+IPOPT_MAX_ITER = 300
 #: Largest move of the goal (m) per step of the continuation from a cold start, and the most steps.
 CONTINUATION_STEP = 0.5
 MAX_CONTINUATION_STEPS = 8
@@ -80,13 +81,14 @@ SPEED_TOLERANCE = 1e-3
 
 
 def touchdown_count(legs: Sequence[Leg]) -> int:
-    """Touchdowns before the arrival: flight legs that end at a guard (the ground)."""
-    return sum(1 for leg in legs if leg.phase == Phase.FLIGHT and leg.guard is not None)
+    """Touchdowns before the arrival: :func:`~soccer_casadi.optimal.modes.significant` flight legs that end at a guard."""
+    return sum(1 for leg in significant(legs) if leg.phase == Phase.FLIGHT and leg.guard is not None)
 
 
 def follows_route(legs: Sequence[Leg], route: str, bounces: int | None, to_rest: bool) -> bool:
-    """Whether a mode sequence is the route (with ``bounces`` touchdowns, if given)."""
+    """Whether a mode sequence is the route (with ``bounces`` touchdowns, if given), legs under 1 ms aside."""
     touchdowns = touchdown_count(legs)
+    legs = significant(legs)
     last = legs[-1].phase
     if route == "ground":
         grounded = legs[0].phase != Phase.FLIGHT and touchdowns == 0
@@ -114,9 +116,8 @@ class RouteSolution:
         Time of the arrival (s): the asked one, or when the ball comes to rest.
     arrival_state : numpy.ndarray
         The transcription's state (9,) at the arrival.
-    sensitivity : numpy.ndarray
-        (3, 6) d(arrival point) / d(kick) of the transcription at the optimum, the
-        leg durations following the guards (m per m/s, m per degree, m per rad/s).
+    jacobian : callable
+        Computes :attr:`sensitivity` (when first asked for: a warm re-solve in a loop need not pay for it).
     nodes : numpy.ndarray
         (9, M) every node state of the transcription; ``node_times`` their times (s).
     verified : dict
@@ -131,7 +132,7 @@ class RouteSolution:
     solver: SolverReport
     arrival_time: float
     arrival_state: np.ndarray
-    sensitivity: np.ndarray
+    jacobian: Callable[[], np.ndarray] = field(repr=False)
     nodes: np.ndarray
     node_times: np.ndarray
     verified: dict = field(default_factory=dict)
@@ -139,6 +140,12 @@ class RouteSolution:
     notes: list[str] = field(default_factory=list)
     tried: list[dict] = field(default_factory=list)
     raw: dict = field(default_factory=dict, repr=False)
+
+    @cached_property
+    def sensitivity(self) -> np.ndarray:
+        """(3, 6) d(arrival point) / d(kick) of the transcription at the optimum, the leg durations
+        following the guards (m per m/s, m per degree, m per rad/s)."""
+        return self.jacobian()
 
     @property
     def feasible(self) -> bool:
@@ -454,10 +461,12 @@ class RouteProblem:
         kick = np.concatenate([z[0:3], z[3:6] if free_spin else np.zeros(3)])
         durations = z[nk:]
         x_end, _, _, nodes = (np.asarray(v) for v in solver.shooting.rollout(kick, durations, self.start, self.p))
-        jacobian = np.asarray(solver.sensitivity(self.to_rest)(kick, durations, self.start, self.p))
+        def jacobian() -> np.ndarray:
+            return np.asarray(solver.sensitivity(self.to_rest)(kick, durations, self.start, self.p))
+
         return RouteSolution(
             route=self.route, kick=kick, durations=durations, legs=list(legs), solver=report,
-            arrival_time=float(np.sum(durations)), arrival_state=x_end.reshape(-1), sensitivity=jacobian,
+            arrival_time=float(np.sum(durations)), arrival_state=x_end.reshape(-1), jacobian=jacobian,
             nodes=nodes, node_times=solver.shooting.node_times(durations), notes=notes,
             raw={"plan": plan, "z": z, "lam_g": lam[0], "lam_x": lam[1], "scales": scales},
         )
