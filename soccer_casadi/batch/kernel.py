@@ -13,12 +13,15 @@ releases the GIL while it runs.
 Accuracy
 --------
 Each phase is integrated with an explicit Runge-Kutta method (Butcher's
-order 6 by default) at a fixed step (:class:`StepSizes`). In FLIGHT, events
-(apex, touchdown) and plane crossings are located on the quintic Hermite
-interpolant of the step (its dense output) to 1e-12 s; in the other phases by
-Newton iteration on the guard of the Runge-Kutta step itself. With the
-default steps the landing point agrees with ``simulate()`` at tolerance 1e-10
-to about 0.02 mm and the landing and apex times to about 1e-6 s; on a ground,
+order 6 by default) at a fixed step (:class:`StepSizes`); in FLIGHT a step over
+which a branch of the right-hand side switches (a table's knot, the crisis's
+blend: :func:`~soccer_casadi.batch.codegen.kink_functions`) is cut there. In
+FLIGHT, events (apex, touchdown) and plane crossings are located on the quintic
+Hermite interpolant of the step (its dense output) to 1e-12 s; in the other
+phases by Newton iteration on the guard of the Runge-Kutta step itself. With the
+default steps (:func:`default_flight_step`) the landing point agrees with
+``simulate()`` at tolerance 1e-10 to about 0.02 mm (0.09 mm with the drag
+crisis) and the landing and apex times to about 1e-6 s (7e-6 s); on a ground,
 event counts are identical and the rest position agrees to about 0.2 mm
 (``tests/test_batch_exact.py``).
 
@@ -26,8 +29,11 @@ Speed
 -----
 Kicks are advanced four at a time: each phase's step is also emitted as one
 ``omp simd`` loop over lanes of kicks (:func:`~soccer_casadi.batch.codegen.lane_source`),
-and the event loop of each kick runs between lane steps. ``bench/bench_batch.py``
-measures it; ``bench/results/batch.md`` records the numbers.
+and the event loop of each kick runs between lane steps. The kicks are launched
+(the model's launch map, compiled into the kernel too) and run in blocks of
+:data:`STREAM_BLOCK`, and ``outputs`` keeps only the result groups asked for, so 1e7
+kicks fit in well under 2 GB. ``bench/bench_batch.py`` measures it;
+``bench/results/batch.md`` records the numbers.
 """
 
 from __future__ import annotations
@@ -90,9 +96,10 @@ class StepSizes:
     flight : float or None
         Step in FLIGHT (s). ``None`` chooses by :func:`default_flight_step`:
         drag changes the velocity on a time scale of m / (K v), seconds for
-        a football, so a smooth right-hand side allows long steps; a
-        piecewise table (C_L(S), C_d(Re)) or the per-axis ``paper`` law has
-        kinks that cut the order of the method and needs short ones.
+        a football, so a smooth right-hand side allows long steps; the kinks
+        of a piecewise table (C_L(S), C_d(Re)) or of the per-axis ``paper``
+        law are stepped to, and the drag crisis's narrow transition and the
+        log wind profile need shorter ones.
     roll : float
         Step in ROLL (s).
     contact_per_period : int
