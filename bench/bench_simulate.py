@@ -21,6 +21,11 @@ ratios are the numbers to compare. Run::
 
     python3 bench/bench_simulate.py [--repeats 21]
 
+``--against FILE`` also times an earlier ``simulator.py`` (say
+``git show 77f23e7:soccer_casadi/simulation/simulator.py > /tmp/before.py``)
+on the grass kick, alternating call by call with the current one, so a loaded
+machine slows both alike.
+
 ``BENCH_CLOCK=wall`` times wall-clock instead of the CPU time of this thread.
 """
 
@@ -28,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
 import math
 import os
 import statistics
@@ -117,10 +123,40 @@ def new_kicks(scenario: Scenario):
     return run
 
 
+def load_simulator(path: str):
+    """The simulator module in file ``path`` (an earlier ``simulator.py``), loaded under a name of its own."""
+    spec = importlib.util.spec_from_file_location("simulator_against", path)
+    if spec is None or not os.path.isfile(path):
+        raise ImportError("not a Python file")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def alternating(runs: dict, repeats: int) -> dict:
+    """Median time (s) of each run in ``runs`` (name -> callable), called in turn ``repeats`` times after a warm-up."""
+    for run in runs.values():
+        run()
+    times = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            began = CLOCK()
+            run()
+            times[name].append(CLOCK() - began)
+    return {name: statistics.median(values) for name, values in times.items()}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=21)
+    parser.add_argument("--against", metavar="FILE", help="an earlier simulator.py to time on the grass kick, alternately")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    try:
+        against = load_simulator(args.against) if args.against else None
+    except (OSError, ImportError, SyntaxError) as failure:
+        parser.error(f"cannot load --against {args.against}: {failure}")
     clock = "wall" if CLOCK is time.perf_counter else "thread CPU"
     print(f"clock: {clock}; median of {args.repeats}; load average {os.getloadavg()[0]:.2f} (2 cores)")
     t_dop, landing_dop = median_time(lambda: scipy_flight("DOP853"), args.repeats)
@@ -144,6 +180,14 @@ def main() -> None:
     for name, seconds, events, calls in rows:
         print(f"{name:52s} {seconds * 1e3:10.2f} {seconds / t_dop:9.2f} {seconds / t_rk45:7.2f} {events!s:>7s} {calls!s:>13s}")
     print(f"touchdown: simulate() {landing:.12f} s, DOP853 {landing_dop:.12f} s, RK45 {landing_rk45:.12f} s")
+    if against is not None:
+        medians = alternating(
+            {"now": lambda: simulator.simulate(GRASS), "against": lambda: against.simulate(GRASS), "rk45": lambda: scipy_flight("RK45")},
+            args.repeats,
+        )
+        now, then, rk45 = medians["now"], medians["against"], medians["rk45"]
+        print(f"grass, alternating with {args.against}: now {now * 1e3:.2f} ms ({now / rk45:.2f}x RK45), "
+              f"then {then * 1e3:.2f} ms ({then / rk45:.2f}x RK45), RK45 {rk45 * 1e3:.2f} ms; {then / now:.2f}x faster")
 
 
 if __name__ == "__main__":

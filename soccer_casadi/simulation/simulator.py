@@ -9,13 +9,14 @@ period), and the guards are checked on a grid of :data:`CHECKS_PER_STEP` check
 points a step, from the phase's start. One integrator call covers a chunk of
 check points and returns the state at each (CVODES's dense output: no extra
 steps), and one mapped guard Function in the same call gives the values and
-rates of all the phase's guards there. A chunk is as long as the last segment
-of the same phase took (8 steps at first), then twice as long each call, up to
-:data:`LONGEST_CHUNK` steps, but ends at the first check point past
-:data:`CHUNK_MARGIN` times the time the guards' quadratic extrapolation puts
-their next crossing at: integration past an event is wasted, and costly where
-a phase turns stiff past it (CONTACT once the slip has died, IDAS through the
-ball's stop). Every guard is checked on every interval between check points:
+rates of all the phase's guards there. A chunk ends at the first check point
+past :data:`CHUNK_MARGIN` times the time the guards' quadratic extrapolation
+puts their next crossing at (integration past an event is wasted, and costly
+where a phase turns stiff past it: CONTACT once the slip has died, IDAS through
+the ball's stop), at most :data:`LONGEST_CHUNK` steps; with no crossing in
+sight it is as long as the last segment of the same phase took (one step at
+first), then twice as long each call. Every guard is checked on every
+interval between check points:
 
 * a guard that was positive and is not any more has crossed: the crossing is
   bracketed;
@@ -89,16 +90,16 @@ from soccer_casadi.simulation.trajectory import Event, Trajectory
 _MAX_ROOT_ITERATIONS = 100
 #: Most events one simulation may have before it is declared runaway.
 MAX_EVENTS = 10_000
-#: Check points in a phase's first integrator call, and the most in one call:
-#: each further call of the same phase segment takes twice as many.
-FIRST_CHUNK = 8
+#: Steps in a phase's first integrator call with no crossing predicted, and the most in
+#: one call: each further call of the same phase segment takes twice as many.
+FIRST_CHUNK = 1
 LONGEST_CHUNK = 64
 #: Check points per ``max_step``: the guards are tested at each (in the same integrator
 #: call, from its dense output), so a bracket is this much shorter than a step.
 CHECKS_PER_STEP = 8
 #: A chunk ends at the first check point past this many times the predicted time of
 #: the next crossing (:func:`_predicted_crossing`).
-CHUNK_MARGIN = 2.0
+CHUNK_MARGIN = 1.5
 #: Output samples in one integrator call at most.
 LONGEST_SAMPLE_RUN = 512
 #: Samples per call of the mapped output Functions (accelerations and forces).
@@ -595,16 +596,18 @@ class _Run:
         """Integrate one phase from (t, x) to its first event or to ``t_end``, chunk by chunk.
 
         The check points are :data:`CHECKS_PER_STEP` a ``max_step``, from the
-        phase's start. A chunk has room for as many steps as the last segment of
-        the same phase in this run took (:data:`FIRST_CHUNK` if none), each further
-        one twice as many, up to :data:`LONGEST_CHUNK`; it ends early, at the first
-        check point past :data:`CHUNK_MARGIN` times the time the guards' values, rates and
+        phase's start. A chunk ends at the first check point past
+        :data:`CHUNK_MARGIN` times the time the guards' values, rates and
         curvature (from the last check interval) put their earliest crossing at
         (:func:`_predicted_crossing`): integrating past an event is wasted work,
         and costly where the phase turns stiff past it (CONTACT once the slip has
-        died). Chunk sizes are from :data:`_RUN_SIZES` (one integrator each), and
-        a step shorter than the check spacing up to ``t_end`` is its own. All of
-        this depends on the phase's start and ``t_end`` only.
+        died). With no crossing predicted it has room for as many steps as the
+        last segment of the same phase in this run took (:data:`FIRST_CHUNK` if
+        none), each further one twice as many; never more than
+        :data:`LONGEST_CHUNK` steps. Chunk sizes are from :data:`_RUN_SIZES` (one
+        integrator each), and a step shorter than the check spacing up to
+        ``t_end`` is its own. All of this depends on the phase's start and
+        ``t_end`` only.
 
         Parameters
         ----------
@@ -639,12 +642,13 @@ class _Run:
         done = 0  # check points passed in this segment
         previous = None  # guard rates one check interval before t
         while t < t_end:
-            room = min(n, LONGEST_CHUNK * CHECKS_PER_STEP, int((t_end - t) // spacing))
+            room = min(LONGEST_CHUNK * CHECKS_PER_STEP, int((t_end - t) // spacing))
             if room > 0:
-                count = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, room) - 1]
                 due = CHUNK_MARGIN * _predicted_crossing(g, r, previous, disarmed, spacing)
-                if due < count:
-                    count = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, due)]
+                # to the first check point past the predicted time if there is one, else as grown
+                count = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, due)] if due < room else math.inf
+                if count > room:
+                    count = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, min(n, room)) - 1]
                 try:
                     states, values, rates = stepper.chunk(x, self.p, t, spacing, count)
                 except SimulationError:
