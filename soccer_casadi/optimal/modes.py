@@ -102,18 +102,28 @@ def ending_guard(model: HybridModel, event: Event, p: np.ndarray) -> int:
 
 
 def mode_sequence(
-    model: HybridModel, trajectory: Trajectory, p: np.ndarray, arrival: float | None = None
+    model: HybridModel, trajectory: Trajectory, p: np.ndarray, arrival: float | None = None, merge: bool = False
 ) -> list[Leg]:
     """The legs of ``trajectory`` up to the arrival time ``arrival`` (s), or up to its rest event (None).
 
     With ``arrival`` the last leg ends at that time (guard ``None``); without,
     the trajectory must come to rest and the last leg ends at the rest event.
+    ``merge``: a leg shorter than :data:`SHORTEST_LEG` is merged into the leg
+    before it where that leg's phase has a guard of the same kind leading to the
+    same phase (a slip, then at once the lift-off, read as the lift-off from the
+    sticking contact): a transcription then has no leg of a microsecond whose
+    duration its bounds hold at zero.
     """
     legs: list[Leg] = []
     phase = Phase(int(trajectory.phase[0]))
     t = 0.0
     for event in switching_events(model, trajectory, arrival):
-        legs.append(Leg(phase, ending_guard(model, event, p), event.kind, event.t - t))
+        leg = Leg(phase, ending_guard(model, event, p), event.kind, event.t - t)
+        shortcut = _shortcut(model, legs[-1], leg, event, p) if merge and legs and leg.duration < SHORTEST_LEG else None
+        if shortcut is not None:
+            legs[-1] = shortcut
+        else:
+            legs.append(leg)
         t = event.t
         if event.phase_after is None:
             break
@@ -124,6 +134,16 @@ def mode_sequence(
         raise ValueError("the trajectory does not come to rest")
     legs.append(Leg(phase, None, "arrival", arrival - t))
     return legs
+
+
+def _shortcut(model: HybridModel, before: Leg, short: Leg, event: Event, p: np.ndarray) -> Leg | None:
+    """``before`` ended by a guard of its phase of ``short``'s kind that leads where ``short``'s event led, or None."""
+    x = np.concatenate([event.position, event.velocity, event.spin])
+    for j, guard in enumerate(model.phases[before.phase].guards):
+        if guard.switching and guard.name == model.phases[short.phase].guards[short.guard].name:
+            if event.phase_after is not None and float(guard.reset(event.t, x, p)[1]) == float(event.phase_after):
+                return Leg(before.phase, j, short.kind, before.duration + short.duration)
+    return None
 
 
 def labels(legs: Sequence[Leg]) -> list[str]:

@@ -10,12 +10,15 @@ A *route* says how the ball gets to its goal:
 
 The goal is the target point at a given arrival time, or the spot where the
 ball comes to rest (``stop_at``). :class:`RouteProblem` finds the kick with the
-least launch speed: initial guesses from the batch kernel over a coarse grid
-of kicks (:mod:`soccer_casadi.optimal.guesses`), the mode sequence of each
-guess from its exact-event simulation (:mod:`soccer_casadi.optimal.modes`),
-single shooting through that fixed sequence with free leg durations
+least launch speed along one mode sequence: initial guesses from the batch
+kernel over a coarse grid of kicks (:mod:`soccer_casadi.optimal.guesses`,
+fewest touchdowns first), the mode sequence of each guess from its exact-event
+simulation (:mod:`soccer_casadi.optimal.modes`), single shooting through that
+fixed sequence with free leg durations
 (:mod:`soccer_casadi.optimal.hybrid_shooting`) solved by CasADi's SQP method
-(IPOPT where it fails), and the optimum re-simulated with the exact-event
+(IPOPT where it fails); the first guess whose optimum verifies is the answer
+(a bounce route with more touchdowns may be cheaper: ``bounces`` asks for
+one). Each optimum is re-simulated with the exact-event
 simulator: ``verified`` checks the same mode sequence (legs shorter than
 :data:`~soccer_casadi.optimal.modes.SHORTEST_LEG` aside), the target within
 :data:`VERIFY_TOLERANCE` at the arrival time (or the rest spot), and the
@@ -282,7 +285,8 @@ class RouteProblem:
         if stop_at is not None:
             if route == "air":
                 raise ParameterError("a ball that comes to rest has landed: route air cannot stop at a spot")
-            self.goal = np.array([*_check_point("stop-at spot", stop_at, 2)[:1], 0.0, _check_point("stop-at spot", stop_at, 2)[1]])
+            spot = _check_point("stop-at spot", stop_at, 2)
+            self.goal = np.array([spot[0], 0.0, spot[1]])
             self.arrival_time = None
         else:
             self.goal = _check_point("target", target)
@@ -352,10 +356,10 @@ class RouteProblem:
     def _horizon(self) -> float:
         return self.arrival_time + 0.05 if not self.to_rest else 60.0
 
-    def legs_of(self, trajectory: Trajectory) -> list[Leg] | None:
+    def legs_of(self, trajectory: Trajectory, merge: bool = False) -> list[Leg] | None:
         """The mode sequence of a trajectory up to the arrival, or None if it has none (never rests)."""
         try:
-            return mode_sequence(self.model, trajectory, self.p, self.arrival_time)
+            return mode_sequence(self.model, trajectory, self.p, self.arrival_time, merge)
         except ValueError:
             return None
 
@@ -434,12 +438,11 @@ class RouteProblem:
             scales = warm.raw["scales"]
         else:
             trajectory = self.simulate(guess, self._horizon())
-            legs = self.legs_of(trajectory)
+            legs = self.legs_of(trajectory, merge=True)
             if legs is None or not follows_route(legs, self.route, self.bounces, self.to_rest):
                 return None
             plan = tuple(plan_legs(self.model, legs, guess, self.start, self.p))
             z, lam, scales = np.concatenate([guess[0:nk], [leg.duration for leg in legs]]), None, None
-        start = z
         elapsed, build, notes = 0.0, 0.0, []
         for attempt in range(REFINEMENTS + 1):
             solver, fresh = self._solver(plan, free_spin)
@@ -452,9 +455,8 @@ class RouteProblem:
             finer = refined(self.model, plan, z[nk:])
             if finer == plan or not stats["success"] or attempt == REFINEMENTS:
                 break
-            # from the guess again: measured, the SQP method takes 5 iterations from the grid kick and
-            # 35 from the coarser optimum (its ending guards sit a step off on the finer grid)
-            plan, lam, z, scales = finer, None, start, None
+            # from the coarser optimum, with new scales and no multipliers (the checks sit at other nodes)
+            plan, lam, scales = finer, None, None
             notes.append("solved again with the RK4 steps the optimum's legs need")
         report = SolverReport(str(stats["return_status"]), bool(stats["success"]), int(stats.get("iter_count", -1)),
                               elapsed, build)
