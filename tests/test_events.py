@@ -221,3 +221,30 @@ def test_a_guard_flat_on_its_fired_side_is_closed_without_bisecting_the_bracket(
     zero = end - grip / np.sqrt(k)
     assert j == 0 and 0.0 <= t - zero <= 1e-12 and value(t) <= 0.0
     assert stepper.calls <= 12
+
+
+def test_a_failed_chunk_is_halved_down_to_one_step_and_finds_the_same_events(monkeypatch):
+    """An integrator failure inside a chunk (past an event, where the phase no longer holds) is retried shorter."""
+    from soccer_casadi.errors import SimulationError
+    from soccer_casadi.simulation import simulator
+
+    scenario = _bouncing(load_ground("grass"), dt=0.05, t_end=30.0)
+    reference = simulate(scenario)
+    chunk = simulator.PhaseStepper.chunk
+    calls = []
+
+    def failing_when_long(self, x, p, t0, h, n):
+        calls.append(n)
+        if len(calls) > 20_000:
+            raise AssertionError("the chunks do not shrink")
+        if n > 2 * simulator.CHECKS_PER_STEP:
+            raise SimulationError("the integrator failed (test)")
+        return chunk(self, x, p, t0, h, n)
+
+    monkeypatch.setattr(simulator.PhaseStepper, "chunk", failing_when_long)
+    retried = simulator.Simulator(simulator.HybridModel(scenario)).run()
+    kinds_ref, times_ref = _signature(reference)
+    kinds, times = _signature(retried)
+    assert kinds == kinds_ref
+    np.testing.assert_allclose(times, times_ref, atol=1e-6)
+    assert max(calls) > 2 * simulator.CHECKS_PER_STEP  # long chunks were tried, and failed

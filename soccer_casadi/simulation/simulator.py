@@ -641,8 +641,9 @@ class _Run:
         checks: tuple[list[float], list[np.ndarray]] = ([t], [x])
         done = 0  # check points passed in this segment
         previous = None  # guard rates one check interval before t
+        longest = LONGEST_CHUNK * CHECKS_PER_STEP  # halved after a failed chunk
         while t < t_end:
-            room = min(LONGEST_CHUNK * CHECKS_PER_STEP, int((t_end - t) // spacing))
+            room = min(longest, int((t_end - t) // spacing))
             if room > 0:
                 due = CHUNK_MARGIN * _predicted_crossing(g, r, previous, disarmed, spacing)
                 # to the first check point past the predicted time if there is one, else as grown
@@ -657,7 +658,7 @@ class _Run:
                     # The failure may lie past an event, where the phase no longer holds:
                     # half the chunk again, down to one step (as the step-by-step
                     # scheme integrated), where a failure is the simulation's.
-                    n = count // 2
+                    n = longest = count // 2
                     continue
                 times = (t + spacing * np.arange(1, count + 1)).tolist()
                 first = (-(done + 1)) % CHECKS_PER_STEP
@@ -678,6 +679,7 @@ class _Run:
                 return t_event, x_event, j, disarmed, checks
             disarmed = {j for j in disarmed if not np.any(values[j] > 0.0)}
             previous = rates[:, -2] if len(times) > 1 else r
+            longest = LONGEST_CHUNK * CHECKS_PER_STEP
             t, x, g, r = times[-1], states[:, -1], values[:, -1], rates[:, -1]
             done += len(times)
             if progress is not None:
