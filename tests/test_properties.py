@@ -20,7 +20,8 @@ def mechanical_energy(trajectory, scenario) -> np.ndarray:
     v2 = np.sum(trajectory.velocity**2, axis=1)
     w2 = np.sum(trajectory.spin**2, axis=1)
     y = trajectory.position[:, 1]
-    spring = np.where(trajectory.phase == Phase.CONTACT, 0.5 * scenario.ground.stiffness * np.minimum(y, 0.0) ** 2, 0.0)
+    on_spring = np.isin(trajectory.phase, [Phase.CONTACT, Phase.STICK])
+    spring = np.where(on_spring, 0.5 * scenario.ground.stiffness * np.minimum(y, 0.0) ** 2, 0.0)
     return 0.5 * m * v2 + 0.5 * inertia * w2 + m * scenario.air.gravity * y + spring
 
 

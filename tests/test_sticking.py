@@ -13,7 +13,7 @@ import pytest
 
 import soccer_casadi.model.physics.ground as ground_module
 from soccer_casadi.model.components import Phase
-from soccer_casadi.model.hybrid import HybridModel
+from soccer_casadi.model.hybrid import GRIP_FORCE_EPSILON, HybridModel
 from soccer_casadi.model.params import Air, Ball, Ground, Kick, Scenario, Settings
 from soccer_casadi.model.physics.ground import slip_velocity
 from soccer_casadi.simulation.simulator import Simulator
@@ -69,7 +69,9 @@ def test_the_grip_force_stays_inside_the_friction_cone_and_is_released_at_its_ed
     assert releases
     grip_at, normal_at = _grip_and_normal(model, np.array([e.t for e in releases]),
                                           np.array([_event_state(e) for e in releases]))
-    np.testing.assert_allclose(grip_at, TURF.friction * normal_at, rtol=1e-6)
+    # the guard's |F_t| is regularised by GRIP_FORCE_EPSILON (1e-6 N): sqrt(F^2 + eps^2) - eps = mu N
+    regularised = np.sqrt(grip_at**2 + GRIP_FORCE_EPSILON**2) - GRIP_FORCE_EPSILON
+    np.testing.assert_allclose(regularised, TURF.friction * normal_at, rtol=1e-6)
     assert all(e.phase_before == Phase.STICK and e.phase_after == Phase.CONTACT for e in releases)
 
 
@@ -101,6 +103,24 @@ def test_the_rest_point_no_longer_depends_on_the_friction_regularisation(monkeyp
     assert nominal.rest is not None and halved.rest is not None
     assert np.linalg.norm(nominal.rest.position - halved.rest.position) < 2e-6
     assert abs(nominal.rest.t - halved.rest.t) < 1e-6
+
+
+def test_a_vertical_bounce_sticks_and_lifts_off_in_every_engine_without_stalling():
+    """A ball dropped straight down needs no grip: the cone guard's root is simple where N falls to zero.
+
+    (With |F_t|^2 - (mu N)^2 the root was double, and the batch kernel's guard-reach steps
+    approached it geometrically without end.)
+    """
+    from soccer_casadi import simulate_batch
+
+    scenario = Scenario(ball=BALL, ground=TURF, kick=Kick(v0=0.0, position=(0.0, 2.0, 0.0)), settings=Settings(t_end=8.0))
+    trajectory = Simulator(HybridModel(scenario)).run()
+    batch = simulate_batch([0.0], [0.0], [0.0], ball=BALL, ground=TURF, position=[0.0, 2.0, 0.0], t_end=8.0, threads=1)
+    counts = dict(zip(batch.event_kinds, batch.event_counts[0]))
+    assert trajectory.rest is not None and counts["rest"] == 1
+    assert counts["stick"] == len(trajectory.events_of("stick")) >= 5
+    assert counts["touchdown"] == len(trajectory.events_of("touchdown"))
+    assert batch.rest_t[0] == pytest.approx(trajectory.rest.t, abs=1e-3)
 
 
 def test_without_friction_the_ball_never_sticks():

@@ -20,10 +20,10 @@ CONTACT    liftoff     -y                                  FLIGHT or ROLL
 CONTACT    rolling     max(vertical energy - settle level, ROLL
                        slip^2 - grip_speed^2)
 CONTACT    stick       max(slip^2 - grip_speed^2,          STICK (slip projected
-                       |F_grip|^2 - (mu N)^2)              to zero)
+                       |F_grip| - mu N)                    to zero)
 STICK      liftoff     N, and -y (as CONTACT)              FLIGHT or ROLL
 STICK      rolling     vertical energy - settle level      ROLL
-STICK      slip        (mu N)^2 - |F_grip|^2               CONTACT
+STICK      slip        mu N - |F_grip|                     CONTACT
 ROLL       rest        vx^2 + vz^2 - v_stop^2              REST
 ROLL       liftoff     N (algebraic)                       FLIGHT
 =========  ==========  ==================================  =======================
@@ -90,6 +90,8 @@ CONTACT_STEPS_PER_PERIOD = 16
 #: explicit and its ODE is non-stiff, so CVODES takes it in fewer, cheaper steps
 #: than IDAS. ROLL stays a DAE for IDAS.
 EXPLICIT_PHASES = frozenset({Phase.STICK})
+#: Regularisation (N) of the grip force's magnitude in the friction-cone guards.
+GRIP_FORCE_EPSILON = 1e-6
 
 
 @dataclass(frozen=True)
@@ -408,10 +410,16 @@ class HybridModel:
         return self._slip_squared() < self.param("grip_speed") ** 2
 
     def _grip_excess(self) -> ca.SX:
-        """|F_t|^2 - (mu N)^2 of the grip force STICK needs in the current state (N^2); <= 0 inside the cone."""
+        """|F_t| - mu N of the grip force STICK needs in the current state (N); <= 0 inside the cone.
+
+        |F_t| is regularised by :data:`GRIP_FORCE_EPSILON` so the guard stays smooth where the grip
+        vanishes (a vertical bounce), and has a simple root where N falls to zero, not the double
+        root of |F_t|^2 - (mu N)^2 that an engine would approach in ever shorter steps.
+        """
         z_star = self._explicit(Phase.STICK)[5]
         normal = contact_normal_force(self.context(Phase.STICK))
-        return z_star[0] ** 2 + z_star[1] ** 2 - (self.param("friction") * normal) ** 2
+        grip = ca.sqrt(z_star[0] ** 2 + z_star[1] ** 2 + GRIP_FORCE_EPSILON**2) - GRIP_FORCE_EPSILON
+        return grip - self.param("friction") * normal
 
     def sticking_reset(self) -> ca.SX:
         """State after the contact point grips on the spring: the slip projected to zero, y and vy kept.
