@@ -65,13 +65,16 @@
 #define SC_GUARD_REACH 1.5
 /* a kink this close to a step's start or end (as a fraction of it) does not cut the step */
 #define SC_KINK_MARGIN 1e-3
+/* a kick whose steps are this many times in a row no longer than the event time tolerance
+   makes no progress (a guard approached by ever shorter guard-reach steps) */
+#define SC_MAX_SHORT_STEPS 64
 /* most Newton steps of a root on a quintic */
 #define SC_MAX_NEWTON 100
 #if SA_MAX_GUARDS > 32
 #error "the disarmed guards are a 32-bit mask: at most 32 guards per phase"
 #endif
 
-enum { SC_OK = 0, SC_RUNAWAY = 1, SC_NOT_FINITE = 2, SC_BAD_RESET = 3 };
+enum { SC_OK = 0, SC_RUNAWAY = 1, SC_NOT_FINITE = 2, SC_BAD_RESET = 3, SC_STALLED = 4 };
 
 /* ---- the guards of a Runge-Kutta step of variable length ---- */
 
@@ -334,7 +337,7 @@ typedef struct {
   const double *x0, *p, *h_max, *planes;
   const int* phase0;
   long p_stride, plane_stride;
-  double t_end, dt;
+  double t_end, dt, max_step_rate; /* max_step_rate: most steps per simulated second (1/s) */
   int n_grid, max_events, n_planes;
   double *landing, *apex, *rest, *final_state, *samples, *crossings;
   int *counts, *final_phase, *status, *sample_phase;
@@ -350,7 +353,8 @@ typedef struct {
   double c0[SC_MAX_KINKS]; /* kink functions at the step start */
   double f0[SC_NX];        /* the right-hand side at the step start */
   double h_cut;            /* > 0: the next step is cut to this length (s) at a kink */
-  int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold;
+  int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold, n_short;
+  long n_steps;
   unsigned disarmed, kink_off; /* kink_off: kinks not looked at for kink_hold more steps */
   sc_jetv jets[2]; /* jets[cur] belongs to the step start */
   double w[SC_SZ_W];
@@ -374,6 +378,8 @@ static void sc_load(sc_kick* k, const sc_args* a, long i) {
   k->t = 0.0;
   k->grid_index = 1;
   k->n_events = 0;
+  k->n_steps = 0;
+  k->n_short = 0;
   k->fresh = 1;
   k->done = 0;
   k->cur = 0;
@@ -452,6 +458,10 @@ static int sc_plan(sc_kick* k) {
     }
   }
   k->t_next = a->t_end < t_next ? a->t_end : t_next;
+  /* no progress: more steps than max_step_rate per simulated second (counted from 1 s), or
+     SC_MAX_SHORT_STEPS in a row no longer than the event time tolerance */
+  k->n_short = k->t_next - t <= se_time_tolerance(SA_EVENT_TOL, t) ? k->n_short + 1 : 0;
+  if (++k->n_steps > a->max_step_rate * (t + 1.0) || k->n_short > SC_MAX_SHORT_STEPS) { sc_end(k, SC_STALLED); return 0; }
   return 1;
 }
 
@@ -603,13 +613,14 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* kick) {
 #define SC_BLOCK 64
 
 SC_EXPORT int sc_batch(long n, const double* x0, const int* phase0, const double* p, long p_stride,
-                                  const double* h_max, double t_end, double dt, int n_grid, int max_events,
+                                  const double* h_max, double t_end, double dt, double max_step_rate,
+                                  int n_grid, int max_events,
                                   int n_threads, double* landing, double* apex, double* rest, int* counts,
                                   double* final_state, int* final_phase, int* status,
                                   double* samples, int* sample_phase,
                                   int n_planes, const double* planes, long plane_stride, double* crossings) {
-  sc_args a = {x0, p, h_max, planes, phase0, p_stride, plane_stride, t_end, dt, n_grid, max_events, n_planes,
-               landing, apex, rest, final_state, samples, crossings, counts, final_phase, status, sample_phase};
+  sc_args a = {x0, p, h_max, planes, phase0, p_stride, plane_stride, t_end, dt, max_step_rate, n_grid, max_events,
+               n_planes, landing, apex, rest, final_state, samples, crossings, counts, final_phase, status, sample_phase};
   long n_blocks = (n + SC_BLOCK - 1) / SC_BLOCK;
 #ifdef _OPENMP
   if (n_threads > 0) omp_set_num_threads(n_threads);

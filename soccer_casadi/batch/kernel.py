@@ -64,6 +64,13 @@ from soccer_casadi.model.physics.goal import Goal
 EVENT_KINDS = CORE_KINDS
 #: Most events one kick may have before its status says runaway (as in simulate()).
 MAX_EVENTS = 10_000
+#: A kick makes no progress, and ends with :data:`STATUS_STALLED`, once it has taken more
+#: than this many times the steps that its shortest phase step allows per simulated second
+#: (counted from 1 s: steps > factor (t + 1 s) / min(step table, dt)), or 64 steps in a row no
+#: longer than the event time tolerance. Event location and kink cuts shorten steps only
+#: near an event or a kink, a few steps each; a guard approached by ever shorter
+#: guard-reach steps (a double root) would otherwise never end.
+STEP_LIMIT_FACTOR = 16.0
 
 #: Groups of per-kick results that ``outputs`` may choose (:class:`BatchResult`):
 #: ``landing`` (landing_t, landing_position), ``apex``, ``rest``, ``events``
@@ -78,10 +85,12 @@ STATUS_OK = 0
 STATUS_RUNAWAY = 1
 STATUS_NOT_FINITE = 2
 STATUS_BAD_RESET = 3
+STATUS_STALLED = 4
 STATUS_MESSAGES = {
     STATUS_RUNAWAY: f"more than {MAX_EVENTS} events (the ground model chatters)",
     STATUS_NOT_FINITE: "the state stopped being finite",
     STATUS_BAD_RESET: "a reset map returned an unknown phase code",
+    STATUS_STALLED: "no progress: steps ever shorter or too many per simulated second (STEP_LIMIT_FACTOR)",
 }
 
 
@@ -108,6 +117,9 @@ class StepSizes:
         alone would need far fewer; the regularised Coulomb friction of a
         ball whose slip has died out mid-bounce is stiff, and at 400 steps its
         chatter costs about 0.1 mm in the rest position.
+    stick_per_period : int
+        STICK steps per period of the same spring: the contact point is held
+        by the algebraic grip force, a smooth non-stiff ODE.
     kick : float
         Largest step in KICK (s); the kick ends at its guard in any case. A
         half-sine force of a 12 ms kick turns by pi h / dt per step: 1 ms
@@ -119,6 +131,7 @@ class StepSizes:
     flight: float | None = None
     roll: float = 0.25
     contact_per_period: int = 400
+    stick_per_period: int = 400
     kick: float = 0.001
 
     def __post_init__(self) -> None:
@@ -130,10 +143,10 @@ class StepSizes:
                 continue
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ParameterError(f"step.{name} must be a step length > 0 s, got {value!r}")
-        if not (isinstance(self.contact_per_period, int) and self.contact_per_period >= 4):
-            raise ParameterError(
-                f"step.contact_per_period must be an integer >= 4, got {self.contact_per_period!r}"
-            )
+        for name in ("contact_per_period", "stick_per_period"):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 4):
+                raise ParameterError(f"step.{name} must be an integer >= 4, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -426,7 +439,8 @@ class BatchKernel:
             mass = p[:, layout.index("mass")]
             stiffness = p[:, layout.index("stiffness")]
             period = 2 * math.pi * float(np.min(np.sqrt(mass / stiffness)))
-            table[[Phase.CONTACT, Phase.STICK]] = period / steps.contact_per_period
+            table[Phase.CONTACT] = period / steps.contact_per_period
+            table[Phase.STICK] = period / steps.stick_per_period
         return table
 
     def run(
@@ -528,6 +542,7 @@ class BatchKernel:
         sample_phase = np.full((n, n_grid), -1, dtype=np.int32) if n_grid else None
         crossings = np.empty((n, n_planes, 4))
         dbl, i32 = ctypes.c_double, ctypes.c_int
+        step_rate = STEP_LIMIT_FACTOR / min(float(np.min(h_max)), dt or math.inf)
         for i0 in range(0, n, STREAM_BLOCK):
             i1 = min(n, i0 + STREAM_BLOCK)
             x0, p, phase0 = blocks(i0, i1)
@@ -538,7 +553,7 @@ class BatchKernel:
             self._function(
                 ctypes.c_long(i1 - i0), _pointer(x0, dbl), _pointer(phase0, i32), _pointer(p, dbl),
                 ctypes.c_long(0 if p.shape[0] == 1 else p.shape[1]), _pointer(h_max, dbl), dbl(t_end),
-                dbl(dt if dt is not None else 0.0), i32(n_grid), i32(MAX_EVENTS), i32(threads),
+                dbl(dt if dt is not None else 0.0), dbl(step_rate), i32(n_grid), i32(MAX_EVENTS), i32(threads),
                 _pointer(out["landing"], dbl), _pointer(out["apex"], dbl), _pointer(out["rest"], dbl),
                 _pointer(out["events"], i32), _pointer(out["final"], dbl), _pointer(out["final_phase"], i32),
                 _pointer(status[rows], i32),
