@@ -181,3 +181,16 @@ def test_unreachable_ground_pass_is_reported_infeasible(capsys):
     status = main(["optimize", "pass", "--to", "60,0,0", "--time", "2", "--route", "ground", "--max-speed", "12"])
     assert status == 1
     assert "INFEASIBLE" in capsys.readouterr().out
+
+
+def test_bounce_route_is_the_cheapest_over_touchdown_counts(bouncing_pass):
+    result = bouncing_pass[1]
+
+    def touchdowns(modes: list[str]) -> int:
+        return sum(1 for m in modes if m.startswith("flight->") and m != "flight->arrival")
+
+    solved = [t for t in result["tried"] if "modes" in t]
+    first = next(k for k, t in enumerate(solved) if t["feasible"])
+    # a verified one-bounce kick does not end the search: the guesses with more bounces are solved too
+    assert any(touchdowns(t["modes"]) > touchdowns(solved[first]["modes"]) for t in solved[first + 1:])
+    assert result["kick"]["v0"] == min(t["v0"] for t in solved if t["feasible"])

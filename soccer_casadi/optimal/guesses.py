@@ -100,8 +100,10 @@ def run_grid(scenario: Scenario, kicks: np.ndarray, goal: np.ndarray, arrival_ti
     return GridResult(kicks, miss, result.touchdowns, None, np.zeros(len(kicks)))
 
 
-def best_guesses(grid: GridResult, admissible: Callable[[GridResult], np.ndarray], count: int) -> list[np.ndarray]:
-    """Up to ``count`` kicks of the grid that ``admissible`` accepts, at most :data:`PER_COUNT` per touchdown count.
+def best_guesses(grid: GridResult, admissible: Callable[[GridResult], np.ndarray],
+                 count: int) -> list[tuple[np.ndarray, int]]:
+    """Up to ``count`` kicks of the grid that ``admissible`` accepts, at most :data:`PER_COUNT` per touchdown count,
+    each with its touchdown count.
 
     Among the kicks that miss by at most :data:`NEAR` (m) more than the closest and by at most
     :data:`FARTHEST` (m), the fewest
@@ -118,7 +120,7 @@ def best_guesses(grid: GridResult, admissible: Callable[[GridResult], np.ndarray
         if seen.get(key, 0) == PER_COUNT:
             continue
         seen[key] = seen.get(key, 0) + 1
-        chosen.append(grid.kicks[i].copy())
+        chosen.append((grid.kicks[i].copy(), key))
         if len(chosen) == count:
             break
     return chosen

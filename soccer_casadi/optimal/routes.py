@@ -16,9 +16,9 @@ fewest touchdowns first), the mode sequence of each guess from its exact-event
 simulation (:mod:`soccer_casadi.optimal.modes`), single shooting through that
 fixed sequence with free leg durations
 (:mod:`soccer_casadi.optimal.hybrid_shooting`) solved by CasADi's SQP method
-(IPOPT where it fails); the first guess whose optimum verifies is the answer
-(a bounce route with more touchdowns may be cheaper: ``bounces`` asks for
-one). Each optimum is re-simulated with the exact-event
+(IPOPT where it fails); the answer is the cheapest verified optimum over the
+touchdown counts of the guesses (one verified guess per count; ``bounces``
+asks for one count). Each optimum is re-simulated with the exact-event
 simulator: ``verified`` checks the same mode sequence (legs shorter than
 :data:`~soccer_casadi.optimal.modes.SHORTEST_LEG` aside), the target within
 :data:`VERIFY_TOLERANCE` at the arrival time (or the rest spot), and the
@@ -58,7 +58,7 @@ ROUTES = ("ground", "bounce", "air")
 #: The re-simulated target (or rest spot) must lie this close (m): the issue's 1 cm.
 VERIFY_TOLERANCE = 0.01
 #: Guesses tried per route, fewest touchdowns first (:func:`~soccer_casadi.optimal.guesses.best_guesses`);
-#: the first that verifies is the answer.
+#: the cheapest verified one over their touchdown counts is the answer.
 GUESSES_PER_ROUTE = 4
 #: Longest leg considered (s).
 MAX_LEG = 60.0
@@ -335,6 +335,10 @@ class RouteProblem:
 
     def guesses(self, grid: GridResult | None = None) -> list[np.ndarray]:
         """Kicks (6,) of the batch grid closest to the goal along the route, best first."""
+        return [guess for guess, _ in self.counted_guesses(grid)]
+
+    def counted_guesses(self, grid: GridResult | None = None) -> list[tuple[np.ndarray, int]]:
+        """:meth:`guesses` with the touchdown count the batch kernel gives each."""
         if grid is None:
             grid = self.grid()
         return best_guesses(grid, self._admissible, GUESSES_PER_ROUTE)
@@ -584,10 +588,18 @@ class RouteProblem:
         solution.verified = verified
 
     def solve(self, grid: GridResult | None = None) -> RouteSolution | None:
-        """The first verified kick over the route's guesses, fewest touchdowns first (else the cheapest
-        unverified one; None: no guess follows the route)."""
-        best, tried = None, []
-        for guess in self.guesses(grid):
+        """The cheapest verified kick over the route's touchdown counts (else the cheapest unverified
+        one; None: no guess follows the route).
+
+        The guesses come fewest touchdowns first (:func:`~soccer_casadi.optimal.guesses.best_guesses`);
+        once a guess of a touchdown count verifies, the count's other guesses are skipped, and
+        the answer is the cheapest of the counts' verified kicks (a bouncing pass to (30, 0, 8) m
+        at 3 s: 18.195 m/s with two bounces, 18.578 m/s with one).
+        """
+        best, tried, settled = None, [], set()
+        for guess, count in self.counted_guesses(grid):
+            if count in settled:
+                continue
             solution = self.solve_from(guess)
             if solution is None:
                 tried.append({"guess": [float(v) for v in guess[0:3]], "result": "its path is not the route"})
@@ -598,7 +610,7 @@ class RouteProblem:
             if best is None or (solution.feasible, -solution.cost) > (best.feasible, -best.cost):
                 best = solution
             if solution.feasible:
-                break
+                settled.add(touchdown_count(solution.legs))
         if best is not None:
             best.tried = tried
         return best
