@@ -62,11 +62,14 @@ from soccer_casadi.model.components import Phase
 from soccer_casadi.model.hybrid import NX, HybridModel, PhaseModel
 from soccer_casadi.model.runge_kutta import RK6, Tableau, rk_step
 
-#: Phases whose events are located on the dense output of the step. FLIGHT has
-#: smooth forces and long steps (0.4 s): the quintic Hermite interpolant of a
-#: step is accurate to ~h^6 |x^(6)| / 46080, below 1e-9 m there. CONTACT's
-#: regularised friction and ROLL's kink at zero speed are not smooth enough.
-DENSE_PHASES = (Phase.FLIGHT,)
+#: Phases whose smooth guards (the automaton's ``smooth``) are located on the dense output of
+#: the step. FLIGHT has smooth forces and long steps (0.4 s): the quintic Hermite interpolant of
+#: a step is accurate to ~h^6 |x^(6)| / 46080, below 1e-9 m there. CONTACT and STICK take 32 and
+#: 48 steps per spring period, (2 pi / 32)^6 / 46080 ~ 1e-9 of the oscillation: their lift-off
+#: guards (the normal force, the height) are found there, and 32 kicks to rest stop within
+#: the same 3.4e-4 m of simulate() as with every guard on the Runge-Kutta step; the rough
+#: ones (the friction cone's, a max) stay on the step. ROLL's kink at zero speed is not smooth.
+DENSE_PHASES = (Phase.FLIGHT, Phase.CONTACT, Phase.STICK)
 #: Phases whose steps are cut at the switches of their right-hand side's branches (long
 #: steps): FLIGHT. CONTACT and ROLL take short steps and keep their fixed ones.
 KINK_PHASES = (Phase.FLIGHT,)
