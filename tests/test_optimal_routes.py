@@ -20,6 +20,10 @@ from soccer_casadi.batch.kernel import simulate_batch
 from soccer_casadi.cli.main import main
 from soccer_casadi.model import config
 from soccer_casadi.model.components import Phase
+from soccer_casadi.model.params import Scenario
+from soccer_casadi.optimal.modes import Leg
+from soccer_casadi.optimal.problem import KickBounds
+from soccer_casadi.optimal.routes import RouteProblem, follows_route
 
 GROUND_PASS = ["--to", "20,0,-5", "--time", "2.5", "--route", "ground", "--ground", "grass"]
 BOUNCING_PASS = ["--to", "30,0,8", "--time", "3.0", "--route", "bounce", "--ground", "grass"]
@@ -69,8 +73,9 @@ def test_ground_pass_arrives_rolling_at_the_target(ground_pass, capsys):
     assert result["route"] == "ground" and result["modes"][-1] == "roll->arrival"
     assert set(result["kick"]) == {"v0", "theta", "beta", "spin"}
     assert result["verified"]["modes"]["holds"] and result["verified"]["target"]["error_m"] <= 0.01
-    assert result["verified"]["route"]["holds"] and result["verified"]["route"]["touchdowns"] == 0
-    assert not any(e["kind"] == "touchdown" and e["t"] > 1e-3 for e in result["events"])
+    assert result["verified"]["route"]["holds"]
+    # the cheapest of the verified kicks over the touchdown counts tried (a level skid here, hops from a downward one)
+    assert result["kick"]["v0"] == min(t["v0"] for t in result["tried"] if t.get("feasible"))
     assert np.asarray(result["sensitivity"]["jacobian"]).shape == (3, 6)
     final = _simulate(capsys, result["kick"], 2.5)["final"]
     assert final["phase"] == "roll"
@@ -133,10 +138,13 @@ def _margin(result: dict, speed_step: float) -> float:
 
 def test_ground_pass_is_no_worse_than_a_fine_grid(ground_pass):
     result = ground_pass[1]
+    touchdowns = result["verified"]["route"]["touchdowns"]
     aim = math.degrees(math.atan2(5.0, 20.0))
-    V, TH = np.meshgrid(np.arange(13.0, 17.0, 0.02), (-1.0, -0.5, 0.0), indexing="ij")
+    # however it leaves the foot (level, downward, or rising to land and roll in), with the answer's touchdowns
+    V, TH = np.meshgrid(np.arange(13.0, 17.0, 0.02), np.r_[-1.0, -0.5, 0.0:40.0:2.0], indexing="ij")
     kicks = np.column_stack([V.ravel(), TH.ravel(), np.full(V.size, aim)])
-    best = _grid_best(kicks, 2.5, (20, 0, -5), lambda td, phase: (td == 0) & (phase == int(Phase.ROLL)), GRID_TOLERANCE)
+    best = _grid_best(kicks, 2.5, (20, 0, -5), lambda td, phase: (td == touchdowns) & (phase == int(Phase.ROLL)),
+                      GRID_TOLERANCE)
     assert result["kick"]["v0"] <= best + _margin(result, 0.02)
 
 
@@ -194,3 +202,40 @@ def test_bounce_route_is_the_cheapest_over_touchdown_counts(bouncing_pass):
     # a verified one-bounce kick does not end the search: the guesses with more bounces are solved too
     assert any(touchdowns(t["modes"]) > touchdowns(solved[first]["modes"]) for t in solved[first + 1:])
     assert result["kick"]["v0"] == min(t["v0"] for t in solved if t["feasible"])
+
+
+def _leg(phase: Phase, kind: str, duration: float = 0.5) -> Leg:
+    return Leg(phase, None if kind == "arrival" else 0, kind, duration)
+
+
+@pytest.mark.parametrize(
+    "legs, ground, bounce, air",
+    [
+        ([_leg(Phase.CONTACT, "rolling"), _leg(Phase.ROLL, "arrival")], True, False, False),  # a skid, then the roll
+        ([_leg(Phase.FLIGHT, "touchdown"), _leg(Phase.CONTACT, "rolling"), _leg(Phase.ROLL, "arrival")],
+         True, True, False),  # a chip that lands and rolls in: ground however it left the foot, and a bounce
+        ([_leg(Phase.FLIGHT, "touchdown"), _leg(Phase.CONTACT, "liftoff"), _leg(Phase.FLIGHT, "arrival")],
+         False, True, False),
+        ([_leg(Phase.FLIGHT, "arrival")], False, False, True),
+        ([_leg(Phase.FLIGHT, "touchdown", 1e-6), _leg(Phase.CONTACT, "liftoff"), _leg(Phase.FLIGHT, "arrival")],
+         False, False, True),  # a touchdown 1 us after a level launch is no bounce: it lifts off and arrives in flight
+    ],
+)
+def test_route_of_a_mode_sequence(legs, ground, bounce, air):
+    assert follows_route(legs, "ground", None, False) is ground
+    assert follows_route(legs, "bounce", None, False) is bounce
+    assert follows_route(legs, "air", None, False) is air
+
+
+def test_free_spin_is_no_dearer_and_verifies():
+    scenario = Scenario(ground=config.load_ground("grass"))
+    target = dict(target=(20.0, 0.0, -5.0), arrival_time=2.5)
+    plain = RouteProblem(scenario, "ground", **target)
+    guess = plain.guesses()[0]
+    spun = RouteProblem(scenario, "ground", bounds=KickBounds(max_spin=30.0), **target)
+    without, free = plain.solve_from(guess), spun.solve_from(guess)
+    spun.verify(free)
+    assert free.feasible, free.verified
+    assert free.cost <= without.cost + 1e-6
+    assert np.abs(free.kick[3:6]).max() > 1e-3  # the spin is used, within its bound
+    assert np.abs(free.kick[3:6]).max() <= 30.0

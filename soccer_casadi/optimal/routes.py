@@ -2,8 +2,11 @@
 
 A *route* says how the ball gets to its goal:
 
-* ``ground``: it never leaves the ground before the arrival (launched level or
-  downward, it skids, then rolls) and arrives rolling;
+* ``ground``: it arrives rolling, however it left the foot: launched level or
+  downward it skids, then rolls; launched rising it may land (and bounce) and
+  roll into the target. Its touchdown count is free, and the cheapest over the
+  counts tried is the answer (a chip that lands and rolls is a ground pass as well
+  as a bouncing one);
 * ``bounce``: it touches down at least once (exactly ``bounces`` times if
   given) before the arrival;
 * ``air``: no touchdown before the arrival, which it reaches in flight.
@@ -18,7 +21,10 @@ fixed sequence with free leg durations
 (:mod:`soccer_casadi.optimal.hybrid_shooting`) solved by CasADi's SQP method
 (IPOPT where it fails); the answer is the cheapest verified optimum over the
 touchdown counts of the guesses (one verified guess per count; ``bounces``
-asks for one count). Each optimum is re-simulated with the exact-event
+asks for one count). The guesses are the :data:`GUESSES_PER_ROUTE` of fewest
+touchdowns: kicks that skip along the turf in many low hops, cheaper still
+(on grass 13.4 m/s with 8 hops to (20, 0, -5) m at 2.5 s by a fine batch grid,
+against the skid's 14.75 m/s), are not searched. Each optimum is re-simulated with the exact-event
 simulator: ``verified`` checks the same mode sequence (legs shorter than
 :data:`~soccer_casadi.optimal.modes.SHORTEST_LEG` aside), the target within
 :data:`VERIFY_TOLERANCE` at the arrival time (or the rest spot), and the
@@ -46,7 +52,7 @@ import numpy as np
 from soccer_casadi.model.components import Phase
 from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.model.params import ParameterError, Scenario
-from soccer_casadi.optimal.guesses import GridResult, best_guesses, kick_grid, run_grid
+from soccer_casadi.optimal.guesses import SPEED_STEP, GridResult, best_guesses, kick_grid, run_grid
 from soccer_casadi.optimal.hybrid_shooting import SURFACE_TOLERANCE, HybridShooting, LegPlan, plan_legs, refined
 from soccer_casadi.optimal.modes import Leg, labels, mode_sequence, signature, significant
 from soccer_casadi.optimal.problem import KickBounds, _check_point, position_at
@@ -94,8 +100,7 @@ def follows_route(legs: Sequence[Leg], route: str, bounces: int | None, to_rest:
     legs = significant(legs)
     last = legs[-1].phase
     if route == "ground":
-        grounded = legs[0].phase != Phase.FLIGHT and touchdowns == 0
-        return grounded and (to_rest or last == Phase.ROLL)
+        return to_rest or last == Phase.ROLL
     if route == "bounce":
         return touchdowns >= 1 if bounces is None else touchdowns == bounces
     return touchdowns == 0 and last == Phase.FLIGHT and not to_rest
@@ -322,7 +327,6 @@ class RouteProblem:
     def _admissible(self, grid: GridResult) -> np.ndarray:
         ok = np.ones(len(grid.kicks), bool)
         if self.route == "ground":
-            ok &= grid.touchdowns == 0
             if not self.to_rest:
                 ok &= grid.arrival_phase == int(Phase.ROLL)
         elif self.route == "bounce":
@@ -464,6 +468,7 @@ class RouteProblem:
             notes.append("solved again with the RK4 steps the optimum's legs need")
         report = SolverReport(str(stats["return_status"]), bool(stats["success"]), int(stats.get("iter_count", -1)),
                               elapsed, build)
+        z = np.clip(z, *self._box(nk, len(plan)))  # the solvers keep bounds to their tolerances (3e-7 rad/s, measured)
         kick = np.concatenate([z[0:3], z[3:6] if free_spin else np.zeros(3)])
         durations = z[nk:]
         x_end, _, _, nodes = (np.asarray(v) for v in solver.shooting.rollout(kick, durations, self.start, self.p))
@@ -523,10 +528,7 @@ class RouteProblem:
             norms = np.linalg.norm(jacobian, axis=1)
             scales = (z_ref, 1.0 / np.where(np.isfinite(norms) & (norms > ROW_GRADIENT_FLOOR), norms, 1.0), scales[2])
         z_ref = scales[0]
-        b = self.bounds
-        lbx = np.concatenate([[0.0, b.theta_deg[0], b.beta_deg[0]], [-b.max_spin] * (nk - 3), np.zeros(solver.shooting.n_legs)])
-        ubx = np.concatenate([[b.max_speed, b.theta_deg[1], b.beta_deg[1]], [b.max_spin] * (nk - 3),
-                              np.full(solver.shooting.n_legs, MAX_LEG)])
+        lbx, ubx = self._box(nk, solver.shooting.n_legs)
         arguments = dict(x0=z / z_ref, p=self._parameters(goal, scales), lbx=lbx / z_ref, ubx=ubx / z_ref,
                          lbg=solver.lbg, ubg=solver.ubg)
         if lam is not None:
@@ -540,6 +542,14 @@ class RouteProblem:
             result, stats = self._call(solver.ipopt, arguments)
         result = dict(result, x=np.asarray(result["x"]).reshape(-1) * z_ref)
         return result, stats, time.perf_counter() - began, note, scales
+
+    def _box(self, nk: int, n_legs: int) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of the decision variables (the kick's ``nk`` entries, then ``n_legs`` durations)."""
+        b = self.bounds
+        lbx = np.concatenate([[0.0, b.theta_deg[0], b.beta_deg[0]], [-b.max_spin] * (nk - 3), np.zeros(n_legs)])
+        ubx = np.concatenate([[b.max_speed, b.theta_deg[1], b.beta_deg[1]], [b.max_spin] * (nk - 3),
+                              np.full(n_legs, MAX_LEG)])
+        return lbx, ubx
 
     def _parameters(self, goal: np.ndarray, scales: tuple) -> np.ndarray:
         """The NLP's parameter vector for ``goal`` and ``scales``."""
@@ -592,13 +602,15 @@ class RouteProblem:
         one; None: no guess follows the route).
 
         The guesses come fewest touchdowns first (:func:`~soccer_casadi.optimal.guesses.best_guesses`);
-        once a guess of a touchdown count verifies, the count's other guesses are skipped, and
-        the answer is the cheapest of the counts' verified kicks (a bouncing pass to (30, 0, 8) m
-        at 3 s: 18.195 m/s with two bounces, 18.578 m/s with one).
+        once a guess of a touchdown count verifies, the count's other guesses are skipped, and so
+        is a guess faster than the cheapest verified kick by more than the grid's speed step
+        (:data:`~soccer_casadi.optimal.guesses.SPEED_STEP`); the answer is the cheapest of the
+        verified kicks (a bouncing pass to (30, 0, 8) m at 3 s: 18.195 m/s with two bounces,
+        18.578 m/s with one, when both solves converge).
         """
         best, tried, settled = None, [], set()
         for guess, count in self.counted_guesses(grid):
-            if count in settled:
+            if count in settled or (best is not None and best.feasible and guess[0] > best.cost + SPEED_STEP):
                 continue
             solution = self.solve_from(guess)
             if solution is None:
