@@ -10,7 +10,9 @@ Measured per problem (medians of the repeats):
 
 * grid: the batch kernel's coarse grid of kicks that gives the guesses;
 * build: building the NLP of the guess's mode sequence (CasADi's symbolic work, once per sequence);
-* cold: the solver built, one solve from the grid's guess (its exact simulation, the plan, the solve);
+* cold: the solver built, one solve from the grid's first guess that verifies (its exact simulation, the
+  plan with its RK4 steps cut where the error allows, the solve); ``soccer optimize pass`` goes on to the
+  guesses of other touchdown counts, solved the same way, for the cheapest kick over them;
 * warm: the target moved by 1 to REPEATS cm (one problem each), warm-started from the previous optimum;
 * SciPy: SLSQP over (v0, theta, beta) from the same guess, each function value one hybrid simulation
   of the model's own phase Functions (``model.phases[phase].rhs``, guards as solve_ivp events, the
@@ -84,7 +86,8 @@ def scipy_position(problem: RouteProblem, kick: np.ndarray, T: float) -> np.ndar
 def scipy_solve(problem: RouteProblem, guess: np.ndarray, target: np.ndarray, T: float, rows: list[int]):
     """SLSQP, least v0, target at T (the rows the route does not pin), from the grid's guess.
 
-    A ground pass keeps theta <= 0 (a rising kick leaves the ground), as the route's launch constraint does.
+    A ground pass keeps theta <= 0 (a rising kick leaves the ground), as the launch constraint of CasADi's
+    mode sequence (a skid from the launch) does.
     """
     b = problem.bounds
     theta = (b.theta_deg[0], min(b.theta_deg[1], 0.0)) if problem.route == "ground" else b.theta_deg
@@ -105,7 +108,7 @@ def main() -> None:
         grid_time, grid = timed(problem.grid)
         guesses = problem.guesses(grid)
         solution, guess = None, None
-        for guess in guesses:  # the first guess that verifies, as RouteProblem.solve takes it
+        for guess in guesses:  # the first guess that verifies (RouteProblem.solve goes on to other touchdown counts)
             first_time, solution = timed(lambda: problem.solve_from(guess))
             problem.verify(solution)
             if solution.feasible:
