@@ -639,6 +639,10 @@ def solve_route(scenario: Scenario, route: str, **problem) -> RouteSolution | No
     ``problem`` holds the :class:`RouteProblem` arguments besides the route. Routes
     that do not apply (air to a rest spot, bounces to a route other than bounce)
     are left out of ``auto``; the answer's ``tried`` lists every route's outcome.
+    Like is compared with like: every route is a :class:`RouteProblem`, the ball
+    launched with the kick's speed and angles, the cost its launch speed; ``auto``'s
+    air is that least-launch-speed flight, not ``soccer optimize pass --route air``'s
+    kick-force pass (least |P| over a kick phase).
     """
     if route != "auto":
         return RouteProblem(scenario, route, **problem).solve()
@@ -658,7 +662,7 @@ def solve_route(scenario: Scenario, route: str, **problem) -> RouteSolution | No
     if not candidates:
         return None
     best = min(candidates, key=lambda s: (not s.feasible, s.cost))
-    best.notes.append("auto: " + ", ".join(
+    best.notes.append("auto, by launch speed (air without a kick phase, not --route air's kick-force pass): " + ", ".join(
         f"{s['route']} {'v0 = %.3f m/s' % s['v0'] if s['v0'] is not None else 'no guess'}"
         f"{'' if s['feasible'] else ' (not feasible)'}" for s in summary))
     best.tried = summary + best.tried

@@ -99,7 +99,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     routes.add_argument(
         "--route", default="air", choices=(*PATH_ROUTES, "auto"),
         help="air (default: the paper's kick-force pass, no touchdown), ground (skids and rolls, arrives rolling), "
-             "bounce (touches down first), auto (the cheapest feasible of the three by launch speed)",
+             "bounce (touches down first), auto (the cheapest feasible of ground, bounce and air by launch speed, all three "
+             "launched with the kick's speed and angles: its air is the least-launch-speed pass, not the kick-force pass "
+             "of --route air)",
     )
     routes.add_argument("--bounces", type=int, help="route bounce: exactly N touchdowns before the arrival")
     routes.add_argument("--arrive-speed", type=float, metavar="S", help="routes: at most S m/s at the arrival")
