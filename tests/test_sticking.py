@@ -69,8 +69,9 @@ def test_the_grip_force_stays_inside_the_friction_cone_and_is_released_at_its_ed
     assert releases
     grip_at, normal_at = _grip_and_normal(model, np.array([e.t for e in releases]),
                                           np.array([_event_state(e) for e in releases]))
-    # the guard's |F_t| is regularised by GRIP_FORCE_EPSILON (1e-6 N): sqrt(F^2 + eps^2) - eps = mu N
-    regularised = np.sqrt(grip_at**2 + GRIP_FORCE_EPSILON**2) - GRIP_FORCE_EPSILON
+    # the guard's |F_t| is regularised by GRIP_FORCE_EPSILON (1e-6 N), and the cone widened by it:
+    # sqrt(F^2 + eps^2) - eps = mu N + eps
+    regularised = np.sqrt(grip_at**2 + GRIP_FORCE_EPSILON**2) - 2 * GRIP_FORCE_EPSILON
     np.testing.assert_allclose(regularised, TURF.friction * normal_at, rtol=1e-6)
     assert all(e.phase_before == Phase.STICK and e.phase_after == Phase.CONTACT for e in releases)
 
@@ -120,6 +121,8 @@ def test_a_vertical_bounce_sticks_and_lifts_off_in_every_engine_without_stalling
     assert trajectory.rest is not None and counts["rest"] == 1
     assert counts["stick"] == len(trajectory.events_of("stick")) >= 5
     assert counts["touchdown"] == len(trajectory.events_of("touchdown"))
+    # no grip needed, so no slip: each contact ends in a lift-off (or the settle into ROLL)
+    assert counts["slip"] == 0 and trajectory.events_of("slip") == []
     assert batch.rest_t[0] == pytest.approx(trajectory.rest.t, abs=1e-3)
 
 

@@ -20,10 +20,10 @@ CONTACT    liftoff     -y                                  FLIGHT or ROLL
 CONTACT    rolling     max(vertical energy - settle level, ROLL
                        slip^2 - grip_speed^2)
 CONTACT    stick       max(slip^2 - grip_speed^2,          STICK (slip projected
-                       |F_grip| - mu N)                    to zero)
+                       |F_grip| - mu N - eps)              to zero)
 STICK      liftoff     N, and -y (as CONTACT)              FLIGHT or ROLL
 STICK      rolling     vertical energy - settle level      ROLL
-STICK      slip        mu N - |F_grip|                     CONTACT
+STICK      slip        mu N + eps - |F_grip|               CONTACT
 ROLL       rest        vx^2 + vz^2 - v_stop^2              REST
 ROLL       liftoff     N (algebraic)                       FLIGHT
 =========  ==========  ==================================  =======================
@@ -90,7 +90,7 @@ CONTACT_STEPS_PER_PERIOD = 16
 #: explicit and its ODE is non-stiff, so CVODES takes it in fewer, cheaper steps
 #: than IDAS. ROLL stays a DAE for IDAS.
 EXPLICIT_PHASES = frozenset({Phase.STICK})
-#: Regularisation (N) of the grip force's magnitude in the friction-cone guards.
+#: Regularisation (N) of the grip force's magnitude in the friction-cone guards, and their margin.
 GRIP_FORCE_EPSILON = 1e-6
 
 
@@ -410,16 +410,19 @@ class HybridModel:
         return self._slip_squared() < self.param("grip_speed") ** 2
 
     def _grip_excess(self) -> ca.SX:
-        """|F_t| - mu N of the grip force STICK needs in the current state (N); <= 0 inside the cone.
+        """|F_t| - mu N - eps of the grip force STICK needs in the current state (N); < 0 inside the cone.
 
-        |F_t| is regularised by :data:`GRIP_FORCE_EPSILON` so the guard stays smooth where the grip
-        vanishes (a vertical bounce), and has a simple root where N falls to zero, not the double
-        root of |F_t|^2 - (mu N)^2 that an engine would approach in ever shorter steps.
+        |F_t| is regularised by eps = :data:`GRIP_FORCE_EPSILON`, sqrt(|F_t|^2 + eps^2) - eps, so the
+        guard stays smooth where the grip vanishes (a vertical bounce) and has simple roots, not the
+        double root of |F_t|^2 - (mu N)^2 at N = 0 that an engine would approach in ever shorter
+        steps. The cone is widened by eps so that a bounce that needs no grip lifts off (N = 0)
+        without slipping: without it the cone's edge and the lift-off would be one root, fired in
+        either order by rounding.
         """
         z_star = self._explicit(Phase.STICK)[5]
         normal = contact_normal_force(self.context(Phase.STICK))
         grip = ca.sqrt(z_star[0] ** 2 + z_star[1] ** 2 + GRIP_FORCE_EPSILON**2) - GRIP_FORCE_EPSILON
-        return grip - self.param("friction") * normal
+        return grip - self.param("friction") * normal - GRIP_FORCE_EPSILON
 
     def sticking_reset(self) -> ca.SX:
         """State after the contact point grips on the spring: the slip projected to zero, y and vy kept.
