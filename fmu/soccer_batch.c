@@ -543,36 +543,29 @@ static void sc_step_scalar(sc_kick* k) {
 }
 
 #ifdef SC_LANES
-/* kicks in flight at once per thread: the lane step takes up to SC_LANES of them that are
-   in the same phase, so several times SC_LANES keeps the lanes full while kicks in
-   different phases (a bounce here, a roll there) wait for their own lane step */
-#define SC_POOL (4 * SC_LANES)
-#if SC_POOL > 32
-#error "the ready kicks are a 32-bit mask: at most 32 in the pool"
-#endif
-/* kicks i0..i1-1, SC_POOL in the pool: each kick's event logic runs on its own until its
-   next step is planned (a phase without a lane step, sc_laned, is stepped by the scalar
-   code there), then the phase with most planned kicks is advanced by one vectorised lane
-   step of up to SC_LANES of them, and a slot whose kick is done takes the next kick */
-static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* pool) {
+/* kicks i0..i1-1, SC_LANES at a time: the kicks whose next step is in the same
+   phase (one with a lane step, sc_laned) are advanced together by one
+   vectorised lane step, a lane whose kick is in a phase without one runs it by
+   the scalar code, and a lane whose kick is done takes the next kick */
+static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* lanes) {
   double T[SC_LANES], H[SC_LANES], X[SC_NX * SC_LANES], F[SC_NX * SC_LANES], P[SC_NP * SC_LANES];
   double X1[SC_NX * SC_LANES], G1[SA_MAX_GUARDS * SC_LANES], R1[SA_MAX_GUARDS * SC_LANES];
   double C1[SC_MAX_KINKS * SC_LANES], F1[SC_NX * SC_LANES];
   double x1[SC_NX], g1[SA_MAX_GUARDS], r1[SA_MAX_GUARDS], c1[SC_MAX_KINKS], f1[SC_NX];
-  int live[SC_POOL] = {0};
-  unsigned ready = 0u; /* kicks whose next step is planned and waits for a lane step */
+  int live[SC_LANES] = {0};
   long next = i0;
   memset(X, 0, sizeof(X));
   memset(F, 0, sizeof(F));
   memset(P, 0, sizeof(P));
   for (;;) {
-    for (int l = 0; l < SC_POOL; ++l) {
-      if ((ready >> l) & 1u) continue;
-      sc_kick* k = &pool[l];
+    unsigned ready = 0u;
+    for (int l = 0; l < SC_LANES; ++l) {
+      sc_kick* k = &lanes[l];
       for (;;) {
         if (!live[l] || k->done) {
           if (next >= i1) { live[l] = 0; break; }
           sc_load(k, a, next++);
+          for (int i = 0; i < SC_NP; ++i) P[i * SC_LANES + l] = k->p[i];
           live[l] = 1;
         }
         if (!sc_plan(k)) continue;
@@ -581,37 +574,32 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* pool) {
       }
     }
     if (!ready) return;
-    /* the phase with most planned kicks, and up to SC_LANES of them */
-    int count[SA_N_PHASES] = {0}, phase = 0;
-    for (int l = 0; l < SC_POOL; ++l) if ((ready >> l) & 1u) ++count[pool[l].phase];
-    for (int ph = 1; ph < SA_N_PHASES; ++ph) if (count[ph] > count[phase]) phase = ph;
-    int slot[SC_LANES], n_lanes = 0;
-    for (int l = 0; l < SC_POOL && n_lanes < SC_LANES; ++l) {
-      if (((ready >> l) & 1u) && pool[l].phase == phase) slot[n_lanes++] = l;
-    }
-    for (int l = 0; l < SC_LANES; ++l) {
-      if (l < n_lanes) {
-        const sc_kick* k = &pool[slot[l]];
-        T[l] = k->t;
-        H[l] = k->t_next - k->t;
-        for (int i = 0; i < SC_NX; ++i) { X[i * SC_LANES + l] = k->x[i]; F[i * SC_LANES + l] = k->f0[i]; }
-        for (int i = 0; i < SC_NP; ++i) P[i * SC_LANES + l] = k->p[i];
-      } else {
-        T[l] = 0.0;
-        H[l] = 0.0;
+    while (ready) {
+      int phase = lanes[__builtin_ctz(ready)].phase;
+      unsigned group = 0u;
+      for (int l = 0; l < SC_LANES; ++l) {
+        if (((ready >> l) & 1u) && lanes[l].phase == phase) {
+          group |= 1u << l;
+          T[l] = lanes[l].t;
+          H[l] = lanes[l].t_next - lanes[l].t;
+          for (int i = 0; i < SC_NX; ++i) { X[i * SC_LANES + l] = lanes[l].x[i]; F[i * SC_LANES + l] = lanes[l].f0[i]; }
+        } else {
+          T[l] = 0.0;
+          H[l] = 0.0;
+        }
       }
-    }
-    sc_lanes_adv(phase, T, X, P, H, F, X1, G1, R1, C1, F1);
-    for (int l = 0; l < n_lanes; ++l) {
-      for (int i = 0; i < SC_NX; ++i) { x1[i] = X1[i * SC_LANES + l]; f1[i] = F1[i * SC_LANES + l]; }
-      for (int j = 0; j < sa_n_guards[phase]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
-      for (int j = 0; j < sc_n_kinks[phase]; ++j) c1[j] = C1[j * SC_LANES + l];
-      sc_complete(&pool[slot[l]], x1, g1, r1, c1, f1);
-      ready &= ~(1u << slot[l]);
+      sc_lanes_adv(phase, T, X, P, H, F, X1, G1, R1, C1, F1);
+      for (int l = 0; l < SC_LANES; ++l) {
+        if (!((group >> l) & 1u)) continue;
+        for (int i = 0; i < SC_NX; ++i) { x1[i] = X1[i * SC_LANES + l]; f1[i] = F1[i * SC_LANES + l]; }
+        for (int j = 0; j < sa_n_guards[phase]; ++j) { g1[j] = G1[j * SC_LANES + l]; r1[j] = R1[j * SC_LANES + l]; }
+        for (int j = 0; j < sc_n_kinks[phase]; ++j) c1[j] = C1[j * SC_LANES + l];
+        sc_complete(&lanes[l], x1, g1, r1, c1, f1);
+      }
+      ready &= ~group;
     }
   }
 }
-#define SC_KICKS_IN_FLIGHT SC_POOL
 #else
 static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* kick) {
   for (long i = i0; i < i1; ++i) {
@@ -620,7 +608,6 @@ static void sc_run_block(const sc_args* a, long i0, long i1, sc_kick* kick) {
   }
 }
 #define SC_LANES 1
-#define SC_KICKS_IN_FLIGHT 1
 #endif
 
 #define SC_BLOCK 64
@@ -640,7 +627,7 @@ SC_EXPORT int sc_batch(long n, const double* x0, const int* phase0, const double
   #pragma omp parallel
 #endif
   {
-    sc_kick lanes[SC_KICKS_IN_FLIGHT];
+    sc_kick lanes[SC_LANES];
 #ifdef _OPENMP
     #pragma omp for schedule(dynamic, 1)
 #endif
