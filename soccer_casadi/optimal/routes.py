@@ -602,16 +602,22 @@ class RouteProblem:
         one; None: no guess follows the route).
 
         The guesses come fewest touchdowns first (:func:`~soccer_casadi.optimal.guesses.best_guesses`);
-        once a guess of a touchdown count verifies, the count's other guesses are skipped, and so
-        is a guess faster than the cheapest verified kick by more than the grid's speed step
-        (:data:`~soccer_casadi.optimal.guesses.SPEED_STEP`); the answer is the cheapest of the
+        once a guess of a touchdown count verifies, the count's other guesses are skipped; once
+        any verifies, so are a second guess of a count already tried and a guess faster than the
+        cheapest verified kick by more than the grid's speed step
+        (:data:`~soccer_casadi.optimal.guesses.SPEED_STEP`): a many-leg sequence of a hopping
+        kick takes seconds to build and solve (measured: 1.4-12 s on the stop-at-a-spot pass of
+        the tests); the answer is the cheapest of the
         verified kicks (a bouncing pass to (30, 0, 8) m at 3 s: 18.195 m/s with two bounces,
         18.578 m/s with one, when both solves converge).
         """
-        best, tried, settled = None, [], set()
+        best, tried, settled, attempted = None, [], set(), set()
         for guess, count in self.counted_guesses(grid):
-            if count in settled or (best is not None and best.feasible and guess[0] > best.cost + SPEED_STEP):
+            if count in settled:
                 continue
+            if best is not None and best.feasible and (count in attempted or guess[0] > best.cost + SPEED_STEP):
+                continue
+            attempted.add(count)
             solution = self.solve_from(guess)
             if solution is None:
                 tried.append({"guess": [float(v) for v in guess[0:3]], "result": "its path is not the route"})
