@@ -200,13 +200,15 @@ def test_co_simulation_honours_the_importers_tolerance(fmus):
 
 
 def test_co_simulation_locates_a_bounce_inside_a_long_step(fmus):
-    """A whole bounce (touchdown and lift-off, 8 ms apart) inside one 100 ms step: both are fired."""
+    """A whole bounce (touchdown and lift-off, 8 ms apart) inside one 100 ms step: every event of it is fired."""
     result = run_fmu(fmus["bounces", 2], "CoSimulation", 0.1, 3.0)
     ref = reference("bounces", 0.1)
     touchdown, liftoff = ref.events_of("touchdown")[0], ref.events_of("liftoff")[0]
     row = int(np.searchsorted(result["time"], touchdown.t))
     assert result["time"][row - 1] < touchdown.t < liftoff.t < result["time"][row]  # one step holds both
-    assert result["event_count"][row] - result["event_count"][row - 1] == 2
+    bounce = [e for e in ref.events if touchdown.t <= e.t <= liftoff.t]  # touchdown, the grip (stick, slip), lift-off
+    assert len(bounce) >= 2
+    assert result["event_count"][row] - result["event_count"][row - 1] == len(bounce)
     assert abs(result["last_event_time"][row] - liftoff.t) < 1e-8
     assert result["phase"][row] == 1  # flying again at the step end
 

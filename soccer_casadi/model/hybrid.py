@@ -20,7 +20,7 @@ CONTACT    liftoff     -y                                  FLIGHT or ROLL
 CONTACT    rolling     max(vertical energy - settle level, ROLL
                        slip^2 - grip_speed^2)
 CONTACT    stick       max(slip^2 - grip_speed^2,          STICK (slip projected
-                       |F_grip| - mu N - eps)              to zero)
+                       |F_grip| - 0.9 mu N - eps)          to zero)
 STICK      liftoff     N, and -y (as CONTACT)              FLIGHT or ROLL
 STICK      rolling     vertical energy - settle level      ROLL
 STICK      slip        mu N + eps - |F_grip|               CONTACT
@@ -92,6 +92,11 @@ CONTACT_STEPS_PER_PERIOD = 16
 EXPLICIT_PHASES = frozenset({Phase.STICK})
 #: Regularisation (N) of the grip force's magnitude in the friction-cone guards, and their margin.
 GRIP_FORCE_EPSILON = 1e-6
+#: Share of the friction mu N a slipping ball's grip must leave unused to start sticking: a
+#: hysteresis band between the release at the cone's edge and a new grip. Right after a release
+#: the slip is zero and the grip at the edge, so without the band (and with 2 %) the FMU's
+#: co-simulation at rtol 1e-5 fired a stick and a slip again at once; with 10 % it does not.
+STICK_RESERVE = 0.1
 
 
 @dataclass(frozen=True)
@@ -375,7 +380,7 @@ class HybridModel:
             to_stick = (self.sticking_reset(), ca.SX(float(Phase.STICK)))
             return liftoffs + [
                 ("rolling", ca.fmax(unsettled, slipping), to_roll, True),
-                ("stick", ca.fmax(slipping, self._grip_excess()), to_stick, True),
+                ("stick", ca.fmax(slipping, self._grip_excess(STICK_RESERVE)), to_stick, True),
             ]
         if phase == Phase.ROLL:
             speed2 = x[3] ** 2 + x[5] ** 2
@@ -409,7 +414,7 @@ class HybridModel:
         """Whether the contact point slips slower than ``grip_speed``."""
         return self._slip_squared() < self.param("grip_speed") ** 2
 
-    def _grip_excess(self) -> ca.SX:
+    def _grip_excess(self, reserve: float = 0.0) -> ca.SX:
         """|F_t| - mu N - eps of the grip force STICK needs in the current state (N); < 0 inside the cone.
 
         |F_t| is regularised by eps = :data:`GRIP_FORCE_EPSILON`, sqrt(|F_t|^2 + eps^2) - eps, so the
@@ -417,12 +422,13 @@ class HybridModel:
         double root of |F_t|^2 - (mu N)^2 at N = 0 that an engine would approach in ever shorter
         steps. The cone is widened by eps so that a bounce that needs no grip lifts off (N = 0)
         without slipping: without it the cone's edge and the lift-off would be one root, fired in
-        either order by rounding.
+        either order by rounding. With ``reserve`` r the cone is mu N (1 - r): the grip must leave
+        that share of the friction unused.
         """
         z_star = self._explicit(Phase.STICK)[5]
         normal = contact_normal_force(self.context(Phase.STICK))
         grip = ca.sqrt(z_star[0] ** 2 + z_star[1] ** 2 + GRIP_FORCE_EPSILON**2) - GRIP_FORCE_EPSILON
-        return grip - self.param("friction") * normal - GRIP_FORCE_EPSILON
+        return grip - (1.0 - reserve) * self.param("friction") * normal - GRIP_FORCE_EPSILON
 
     def sticking_reset(self) -> ca.SX:
         """State after the contact point grips on the spring: the slip projected to zero, y and vy kept.
