@@ -15,9 +15,9 @@ The number of RK4 steps of a leg starts from its expected duration over its
 phase's ``max_step`` (for CONTACT a sixteenth of the contact period), at
 least :data:`MIN_STEPS` (:func:`steps_for`); a long leg then takes fewer,
 longer steps where its error allows: the guess's leg integrated with them
-ends within :data:`STEP_ERROR` of its end with twice as many
-(:func:`plan_legs`; a 0.78 s skid on grass, stability-limited, 91 steps
-instead of 181). The switching guards of a leg's phase that stay positive
+starts the next leg (after its ending guard's reset) within :data:`STEP_ERROR`
+of where twice as many steps do (:func:`plan_legs`; a 0.78 s skid on grass,
+stability-limited, 116 steps instead of 181). The switching guards of a leg's phase that stay positive
 through the initial guess's leg are constrained to stay non-negative at up to
 :data:`CHECKS_PER_LEG` of its inner nodes, so the optimiser cannot fire them
 early (not at the node a step before the end, where the guards that vanish
