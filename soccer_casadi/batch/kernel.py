@@ -110,21 +110,21 @@ class StepSizes:
         law are stepped to, and the drag crisis's narrow transition and the
         log wind profile need shorter ones.
     roll : float
-        Step in ROLL (s). The rolling ball decelerates smoothly and the rest
-        guard is approached in guard-reach steps: 1 s moves the rest point of
-        the 32 kicks below by no more than 0.25 s does; 2 s moves it 4.6 mm.
+        Step in ROLL (s). 0.5 s puts the rest time of the conformance suite's
+        constant-wind kick 1.3e-4 s from ``simulate()`` (its bound 1e-4 s).
     contact_per_period : int
         CONTACT steps per period 2 pi sqrt(m / k) of the ball on the ground
         spring (the stiffest ball and ground of the batch), while its contact
-        point slips. Once the slip dies STICK takes over, so the stiff
+        point slips; once the slip dies STICK takes over, so the stiff
         regularised friction of a gripping ball is no longer integrated here.
     stick_per_period : int
         STICK steps per period of the same spring (contact point held by the
         algebraic grip force). The defaults were chosen against ``simulate()``
-        at 1e-10 on 32 spinning kicks to rest (grass and turf, seeds 7 and
-        11, bench/results/batch.md): CONTACT 32 and STICK 48 put the rest
-        point within 3.4e-4 m and 1.4e-5 s (400 and 400: 1.3e-5 m); STICK at
-        24 is 1.0e-2 m off and at 16 0.16 m, CONTACT at 16 8.9e-4 m.
+        (bench/results/batch.md): on 32 spinning kicks to rest (grass and turf)
+        CONTACT 32 and STICK 48 put the rest point within 3.4e-4 m (400 and
+        400: 1.3e-5 m), STICK 24 1.0e-2 m and 16 0.16 m off; the conformance
+        suite's batch cases (tests/test_conformance.py) need CONTACT 64 (at 32
+        and 48 bouncing kicks land 1.3-2.7 mm off).
     kick : float
         Largest step in KICK (s); the kick ends at its guard in any case. A
         half-sine force of a 12 ms kick turns by pi h / dt per step: 1 ms
@@ -134,8 +134,8 @@ class StepSizes:
 
     method: str = "rk6"
     flight: float | None = None
-    roll: float = 1.0
-    contact_per_period: int = 32
+    roll: float = 0.25
+    contact_per_period: int = 64
     stick_per_period: int = 48
     kick: float = 0.001
 
