@@ -3,14 +3,16 @@
 Kick to first touchdown with quadratic drag and no lift (the issue-6 benchmark),
 the same kicks with the default physics (C_L(S) Magnus table, spin decay) and
 with the full physics (drag crisis, Magnus table, spin decay, random spin up to
-40 rad/s per axis), then the full bounce-and-roll on turf, and the peak memory of
+40 rad/s per axis), then the full bounce and roll to rest (turf, and turf and grass
+with the default physics and random spin), and the peak memory of
 a child process that runs ``--memory`` kicks keeping only their landings. Prints
 kicks per second of wall-clock time and kicks per CPU second (process time, all
 threads), and ratios. On a machine shared with other work the wall-clock rates
 are noisy and low; the CPU-second rates and the ratios are the result, and "per
 CPU second x cores" is what the machine would do alone.
 
-    python3 bench/bench_batch.py [--kicks 1000000] [--threads 2] [--memory 10000000]
+    python3 bench/bench_batch.py [--kicks 1000000] [--threads 2] [--memory 10000000] [--rest-kicks 20000]
+    python3 bench/bench_batch.py --rest-only [--rest-kicks 20000]
 """
 
 from __future__ import annotations
@@ -39,6 +41,12 @@ PHYSICS = (
 )
 #: Largest random spin per axis (rad/s) of the full-physics case.
 SPIN = 40.0
+#: The kicks to rest: (label, air, ground, random spin).
+REST_CASES = (
+    ("turf, quadratic drag, no lift", AIR, "turf", False),
+    ("turf, default physics, random spin", Air(), "turf", True),
+    ("grass, default physics, random spin", Air(), "grass", True),
+)
 BALL = Ball()
 K = AIR.density * AIR.cd * math.pi * BALL.diameter**2 / 8  # Eq. 2.6 (kg/m)
 K_OVER_M = K / BALL.mass
@@ -129,10 +137,17 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="kernel runs; the best is reported")
     parser.add_argument("--memory", type=int, default=10_000_000,
                         help="kicks of the peak-memory child process (0: skip it)")
+    parser.add_argument("--rest-kicks", type=int, default=20_000, help="kicks of the bounce-and-roll cases")
+    parser.add_argument("--rest-only", action="store_true", help="time only the bounce-and-roll cases")
     args = parser.parse_args()
 
-    v0, theta, beta = kicks(args.kicks)
+    v0, theta, beta = kicks(max(args.kicks, args.rest_kicks))
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    if args.rest_only:
+        rest_kicks(v0[:args.rest_kicks], theta[:args.rest_kicks], beta[:args.rest_kicks], args.threads, None)
+        print(f"load average after: {os.getloadavg()[0]:.2f}")
+        return
+    v0, theta, beta = v0[:args.kicks], theta[:args.kicks], beta[:args.kicks]
     simulate_batch(v0[:10], theta[:10], beta[:10], air=AIR)  # build/load the kernel outside the timing
     n_scipy, n_numpy = 200, 20_000
     t_scipy, *s_scipy = timed(scipy_baseline, v0[:n_scipy], theta[:n_scipy], beta[:n_scipy])
@@ -189,16 +204,28 @@ def main() -> None:
         print(f"memory: simulate_batch of {args.memory:,} kicks keeping the landings: peak RSS {peak / 2**30:.2f} GiB "
               f"({peak / args.memory:.0f} bytes per kick), {wall:.1f} s wall, {landed:,} landed")
 
-    turf = load_ground("turf")
-    n_roll = max(args.kicks // 100, 1000)
-    simulate_batch(v0[:10], theta[:10], beta[:10], air=AIR, ground=turf)
-    roll, wall, cpu = timed(simulate_batch, v0[:n_roll], theta[:n_roll], beta[:n_roll], None, air=AIR, ground=turf,
-                            threads=args.threads)
-    print("bounce and roll to rest on turf, quadratic drag, no lift")
-    print(f"  compiled batch kernel     ({n_roll:>9,} kicks)   {n_roll / wall:14,.0f}   {n_roll / cpu:14,.0f}   "
-          f"({np.mean(roll.touchdowns):.1f} touchdowns each, all at rest: {bool(np.all(np.isfinite(roll.rest_t)))})")
-    print(f"  ratio bounce-and-roll / flight-only kernel (CPU) {n_roll / cpu / cpu_rate['kernel']:.4f}")
+    rest_kicks(v0[:args.rest_kicks], theta[:args.rest_kicks], beta[:args.rest_kicks], args.threads,
+               cpu_rate.get("kernel"))
     print(f"load average after: {os.getloadavg()[0]:.2f}")
+
+
+def rest_kicks(v0, theta, beta, threads: int | None, flight_rate: float | None) -> None:
+    """Bounce and roll to rest (:data:`REST_CASES`), simulate_batch end to end, best of 2."""
+    print("bounce and roll to rest, simulate_batch        kicks/s (wall)   kicks per CPU-s")
+    n = len(v0)
+    for label, air, ground_name, spinning in REST_CASES:
+        ground = load_ground(ground_name)
+        spin = np.random.default_rng(3).uniform(-SPIN, SPIN, (n, 3)) if spinning else None
+        simulate_batch(v0[:10], theta[:10], beta[:10], None if spin is None else spin[:10], air=air, ground=ground)
+        best = (math.inf, math.inf)
+        for _ in range(2):
+            roll, wall, cpu = timed(simulate_batch, v0, theta, beta, spin, air=air, ground=ground, threads=threads)
+            best = (min(best[0], wall), min(best[1], cpu))
+        print(f"  {label:44} {n / best[0]:10,.0f}   {n / best[1]:14,.0f}   ({np.mean(roll.touchdowns):.1f} touchdowns, "
+              f"{np.mean(roll.event_counts.sum(axis=1)):.1f} events each, all at rest: "
+              f"{bool(np.all(np.isfinite(roll.rest_t)))}, status 0: {bool(np.all(roll.status == 0))})")
+        if flight_rate and ground_name == "turf" and not spinning:
+            print(f"  ratio bounce-and-roll / flight-only kernel (CPU) {n / best[1] / flight_rate:.4f}")
 
 
 if __name__ == "__main__":
