@@ -232,8 +232,12 @@ class BatchResult:
 #: per-axis ``paper`` law at 0.4 s 0.006 mm; the drag crisis at 0.1 s 0.09 mm and 6.7e-6 s
 #: (0.15 s: 1.3e-5 s); the C_d(Re) table at 0.1 s 2e-4 mm (0.2 s: 1.1e-5 s); a wind time
 #: table at 0.4 s 0.03 mm and 1.3e-6 s; the log wind profile at 0.05 s 0.13 mm and 2e-6 s
-#: (0.1 s: 1.5e-5 s).
-DRAG_FLIGHT_STEP = {"quadratic": 0.4, "paper": 0.4, "crisis": 0.1, "table": 0.1}
+#: (0.1 s: 1.5e-5 s). Quadratic drag -K |v| v is not smooth where the velocity vanishes, at
+#: the apex of a vertical bounce (a drop test), and no kink function marks that point: at
+#: 0.2 s the drop test's rest came 3.6e-4 s off simulate() after 25 bounces (0.05 s: 2e-6 s,
+#: 0.1 s: 3.3e-5 s; tests/test_conformance.py, drop), so quadratic drag takes 0.1 s (the
+#: per-axis law's |v_i| are kinks, cut where each component turns).
+DRAG_FLIGHT_STEP = {"quadratic": 0.1, "paper": 0.4, "crisis": 0.1, "table": 0.1}
 LIFT_FLIGHT_STEP = {"none": 0.4, "power": 0.2, "table": 0.2}
 WIND_FLIGHT_STEP = {"constant": 0.4, "table": 0.4, "log": 0.05}
 
