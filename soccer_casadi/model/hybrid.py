@@ -212,6 +212,7 @@ class HybridModel:
         self.x = ca.SX.sym("x", NX)
         self.p = ca.SX.sym("p", len(specs))
         self.force_names: tuple[str, ...] = tuple(c.name for c in self.components)
+        self._explicit_forms: dict[Phase, tuple] = {}
         present = list(Phase) if self.has_ground else [Phase.KICK, Phase.FLIGHT]
         self.phases: Mapping[Phase, PhaseModel] = _LazyPhases(present, self._build_phase)
 
@@ -279,7 +280,16 @@ class HybridModel:
         return ode, z, residual, forces
 
     def _explicit(self, phase: Phase):
-        """The phase's balances with the algebraic unknowns solved: (ode, z, residual, forces, explicit ode, z*)."""
+        """The phase's balances with the algebraic unknowns solved: (ode, z, residual, forces, explicit ode, z*).
+
+        Formed once per phase: STICK's are read by its own assembly and by the cone guards of
+        CONTACT and STICK.
+        """
+        if phase not in self._explicit_forms:
+            self._explicit_forms[phase] = self._solve_balances(phase)
+        return self._explicit_forms[phase]
+
+    def _solve_balances(self, phase: Phase):
         ode, z, residual, forces = self._balances(phase)
         if z.numel():
             jac = ca.jacobian(residual, z)
