@@ -55,9 +55,13 @@ def test_mirrored_orientation_mirrors_z(v0, theta, beta, drag):
     # time inherits that error divided by its guard's rate, which is small for the grip
     # (slip speed) event, hence 1e-7 s.
     np.testing.assert_allclose([e.t for e in left.events], [e.t for e in right.events], rtol=0, atol=1e-7)
+    # The two paths coincide to 1e-7 m: each event's position is compared with its mirror image
+    # carried along the path by the event-time difference checked above (at a grip, 4e-8 s of it
+    # is 5e-7 m at the 13.5 m/s the ball still sinks into the turf; v0 23 m/s, 70 deg, 2 deg).
     mirror = np.array([1.0, 1.0, -1.0])
     for a, b in zip(left.events, right.events):
-        np.testing.assert_allclose(a.position, b.position * mirror, atol=1e-7)
+        on_path = a.position - a.velocity * (a.t - b.t)
+        np.testing.assert_allclose(on_path, b.position * mirror, atol=1e-7)
 
 
 @settings(max_examples=8, deadline=None)
