@@ -30,8 +30,11 @@ share one FMU.
 from __future__ import annotations
 
 import inspect
+import json
 import os
 import re
+import subprocess
+import sys
 import threading
 from collections import Counter
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -44,7 +47,7 @@ import numpy as np
 
 from soccer_casadi import Air, Ground, Kick, Scenario, simulate, simulate_batch
 from soccer_casadi.batch import kernel as batch_kernel
-from soccer_casadi.fmu.export import build_fmu
+from soccer_casadi.fmu.export import scenario_json
 from soccer_casadi.fmu.variables import WIND_PARAMETERS, fmu_interface
 from soccer_casadi.model.config import load_ground
 from soccer_casadi.model.hybrid import HybridModel
@@ -264,8 +267,13 @@ class FmuCache:
 
     @staticmethod
     def _build(scenario: Scenario, version: int, path: Path) -> tuple[Path, tuple[str, ...]]:
-        names = tuple(v.name for v in fmu_interface(HybridModel(scenario)).variables)
-        build_fmu(scenario, version, path)
+        """Build in a child process: CasADi's symbolic core is not thread-safe, and the tests
+        that run meanwhile on the main thread build expressions of their own."""
+        spec = path.with_suffix(".json")
+        spec.write_text(scenario_json(scenario))
+        child = subprocess.run([sys.executable, "-c", _BUILD_SCRIPT, str(spec), str(version), str(path)],
+                               check=True, capture_output=True, text=True)
+        names = tuple(json.loads(child.stdout))
         return Path(fmpy.extract(str(path), unzipdir=str(path.with_suffix("")))), names
 
     def get(self, scenario: Scenario, version: int) -> Path:
@@ -276,6 +284,21 @@ class FmuCache:
             raise AssertionError(f"the FMU cache key misses a structural choice: variables differ for "
                                  f"{structure_of(scenario)}")
         return folder
+
+
+#: What :meth:`FmuCache._build`'s child process runs: scenario JSON, FMI version, FMU path in;
+#: the FMU's interface variable names out, as JSON on stdout.
+_BUILD_SCRIPT = """
+import sys
+from pathlib import Path
+import json
+from soccer_casadi.fmu.export import build_fmu, scenario_from_json
+from soccer_casadi.fmu.variables import fmu_interface
+from soccer_casadi.model.hybrid import HybridModel
+scenario = scenario_from_json(Path(sys.argv[1]).read_text(), sys.argv[1])
+build_fmu(scenario, int(sys.argv[2]), sys.argv[3])
+print(json.dumps([v.name for v in fmu_interface(HybridModel(scenario)).variables]))
+"""
 
 
 def printed_resolution(position: np.ndarray) -> np.ndarray:
