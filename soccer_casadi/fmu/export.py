@@ -34,6 +34,7 @@ from soccer_casadi.fmu.variables import fmu_interface
 from soccer_casadi.errors import BuildError, InputFileError
 from soccer_casadi.fmu.xml import MODEL_NAME, build_description_fmi3, model_description_fmi2, model_description_fmi3
 from soccer_casadi.model.automaton import HEADER_NAME, automaton_header
+from soccer_casadi.model.casadi_lock import BUILD_LOCK
 from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.resources import resource_dir
 from soccer_casadi.model.params import ParameterError, Scenario
@@ -161,21 +162,22 @@ def build_fmu(scenario: Scenario, fmi_version: int, output: str | Path, stop_tim
     output = Path(output)
     if output.suffix != ".fmu":
         raise ParameterError(f"the FMU file name must end in .fmu, got {str(output)!r}")
-    model = HybridModel(scenario)
-    interface = fmu_interface(model)
-    functions = model_functions(model, interface)
     wrapper = wrapper_dir()
     stop_time = scenario.settings.t_end if stop_time is None else float(stop_time)
     with tempfile.TemporaryDirectory(prefix="soccer_fmu_") as tmp:
         root = Path(tmp)
         sources = root / "sources"
         sources.mkdir()
-        generated = generate_c(functions, sources)
+        with BUILD_LOCK:  # the model's C; the compilation below runs unlocked
+            model = HybridModel(scenario)
+            interface = fmu_interface(model)
+            functions = model_functions(model, interface)
+            generated = generate_c(functions, sources)
+            guid = _guid(str(fmi_version), *(p.read_text() for p in generated), repr(interface))
+            (sources / "model_config.h").write_text(config_header(model, interface, functions, guid))
+            (sources / HEADER_NAME).write_text(automaton_header(model.automaton))
         for name in COMMON_SOURCES + VERSION_SOURCES[fmi_version]:
             shutil.copy(wrapper / name, sources / Path(name).name)
-        guid = _guid(str(fmi_version), *(p.read_text() for p in generated), repr(interface))
-        (sources / "model_config.h").write_text(config_header(model, interface, functions, guid))
-        (sources / HEADER_NAME).write_text(automaton_header(model.automaton))
         source_names = sorted(p.name for p in sources.iterdir())
         if fmi_version == 2:
             description = model_description_fmi2(interface, guid, MODEL_NAME, source_names, stop_time)

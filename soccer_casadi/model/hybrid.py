@@ -66,6 +66,7 @@ from typing import Callable, Iterable, Iterator, Mapping, Sequence
 import casadi as ca
 import numpy as np
 
+from soccer_casadi.model.casadi_lock import BUILD_LOCK, builds_expressions
 from soccer_casadi.model.automaton import Automaton, build_automaton
 from soccer_casadi.model.physics.aero import AirDrag, Gravity, MagnusLift
 from soccer_casadi.model.components import STOP, Component, Context, ParameterSpec, Phase
@@ -195,6 +196,7 @@ class HybridModel:
         Replaces the default components (gravity, drag, ground, foot).
     """
 
+    @builds_expressions
     def __init__(self, scenario: Scenario, components: Iterable[Component] | None = None) -> None:
         self.scenario = scenario
         self.components: tuple[Component, ...] = tuple(
@@ -231,6 +233,7 @@ class HybridModel:
         return self.scenario.ground.enabled
 
     @cached_property
+    @builds_expressions
     def automaton(self) -> Automaton:
         """The automaton table (phase codes, event kinds, guards per phase) every engine reads.
 
@@ -245,6 +248,7 @@ class HybridModel:
 
     # -- initial conditions --------------------------------------------------
     @cached_property
+    @builds_expressions
     def launch(self) -> LaunchMap:
         """The launch map ``(kick, position, p) -> (x0, p_effective, phase0)`` every engine starts with."""
         return LaunchMap(self)
@@ -476,7 +480,9 @@ class _LazyPhases(Mapping):
         if phase not in self._order:
             raise KeyError(phase)
         if phase not in self._built:
-            self._built[phase] = self._build(phase)
+            with BUILD_LOCK:
+                if phase not in self._built:
+                    self._built[phase] = self._build(phase)
         return self._built[phase]
 
     def __contains__(self, phase: object) -> bool:
