@@ -81,6 +81,7 @@ import numpy as np
 
 from soccer_casadi.errors import SimulationError
 from soccer_casadi.model.automaton import EVENT_TIME_TOLERANCE
+from soccer_casadi.model.casadi_lock import builds_expressions
 from soccer_casadi.model.components import STOP, Phase
 from soccer_casadi.model.hybrid import NX, STATE_NAMES, HybridModel, PhaseModel
 from soccer_casadi.model.launch import KICK_FORCE_PARAMETERS
@@ -786,6 +787,7 @@ class PhaseSensitivity:
             self._resets.append(ca.Function(f"reset_{name}_{j}", [t, x, p], [x_plus, ca.jacobian(x_plus, txp)]))
 
     @classmethod
+    @builds_expressions
     def of(cls, model: HybridModel, pm: PhaseModel, tolerance: float, directions: int) -> PhaseSensitivity:
         """The shared instance for this phase structure, tolerance and number of directions."""
         t, x, p = model.t, model.x, model.p

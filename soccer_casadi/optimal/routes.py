@@ -49,6 +49,7 @@ from typing import Callable, Sequence
 import casadi as ca
 import numpy as np
 
+from soccer_casadi.model.casadi_lock import BUILD_LOCK
 from soccer_casadi.model.components import Phase
 from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.model.params import ParameterError, Scenario
@@ -427,10 +428,11 @@ class RouteProblem:
 
     def _solver(self, plan: tuple[LegPlan, ...], free_spin: bool) -> tuple[_Solver, bool]:
         key = (self.scenario, plan, free_spin, self.to_rest, self.arrive_speed is not None, self._arrival_guards(plan))
-        fresh = key not in _SOLVERS
-        if fresh:
-            _SOLVERS[key] = self._build(plan, free_spin)
-        return _SOLVERS[key], fresh
+        with BUILD_LOCK:
+            fresh = key not in _SOLVERS
+            if fresh:
+                _SOLVERS[key] = self._build(plan, free_spin)
+            return _SOLVERS[key], fresh
 
     def solve_from(self, guess: np.ndarray | None, warm: RouteSolution | None = None) -> RouteSolution | None:
         """Solve from one grid kick, or warm from a solution of this problem's plan.

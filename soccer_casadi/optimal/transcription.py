@@ -39,6 +39,7 @@ from typing import Callable, Sequence
 import casadi as ca
 import numpy as np
 
+from soccer_casadi.model.casadi_lock import BUILD_LOCK
 from soccer_casadi.model.components import Phase
 from soccer_casadi.model.hybrid import NX, HybridModel
 from soccer_casadi.model.runge_kutta import RK4, rk_step
@@ -605,10 +606,11 @@ class CompiledSolver:
 
 def compiled(key: tuple, build: Callable[[], CompiledSolver]) -> tuple[CompiledSolver, bool]:
     """The cached solver for ``key`` (built with ``build()`` the first time) and whether it was built now."""
-    fresh = key not in _SOLVERS
-    if fresh:
-        _SOLVERS[key] = build()
-    return _SOLVERS[key], fresh
+    with BUILD_LOCK:
+        fresh = key not in _SOLVERS
+        if fresh:
+            _SOLVERS[key] = build()
+        return _SOLVERS[key], fresh
 
 
 def clear_cache() -> None:
