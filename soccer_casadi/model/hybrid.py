@@ -87,10 +87,10 @@ FLIGHT_MAX_STEP = 0.05
 ROLL_MAX_STEP = 0.1
 CONTACT_STEPS_PER_PERIOD = 16
 #: Phases whose integrators get the ODE with the algebraic unknowns eliminated
-#: (``PhaseModel.rhs``) rather than the semi-explicit DAE: STICK's grip force is
-#: explicit and its ODE is non-stiff, so CVODES takes it in fewer, cheaper steps
-#: than IDAS. ROLL stays a DAE for IDAS.
-EXPLICIT_PHASES = frozenset({Phase.STICK})
+#: (``PhaseModel.rhs``) rather than the semi-explicit DAE: STICK's and ROLL's
+#: contact forces are explicit in the state, so CVODES takes them in fewer, cheaper
+#: steps than IDAS (ROLL: a grass kick's roll to rest 10 -> 4 ms, the same events).
+EXPLICIT_PHASES = frozenset({Phase.STICK, Phase.ROLL})
 #: Regularisation (N) of the grip force's magnitude in the friction-cone guards, and their margin.
 GRIP_FORCE_EPSILON = 1e-6
 #: Share of the friction mu N a slipping ball's grip must leave unused to start sticking: a

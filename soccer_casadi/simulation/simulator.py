@@ -1,7 +1,8 @@
 """Integrate the hybrid model with CasADi's integrators and exact event location.
 
-Each phase is integrated with CasADi's ``cvodes`` (Adams; ODE phases) or
-``idas`` (the rolling DAE) in steps of its ``max_step``
+Each phase is integrated with CasADi's ``cvodes`` (Adams; functional iteration
+except in the stiff :data:`NEWTON_PHASES`) or, for a phase left a DAE
+(:data:`~soccer_casadi.model.hybrid.EXPLICIT_PHASES`), ``idas``, in steps of its ``max_step``
 (:data:`~soccer_casadi.model.hybrid.FLIGHT_MAX_STEP`,
 :data:`~soccer_casadi.model.hybrid.ROLL_MAX_STEP`, a
 :data:`~soccer_casadi.model.hybrid.CONTACT_STEPS_PER_PERIOD`-th of the contact
@@ -46,7 +47,8 @@ Brackets are closed by safeguarded Newton iteration to 1e-12 s
 interpolant of the guards on the bracketing check interval, nudged to the
 fired side; the search stops at an iterate on the fired side whose Newton step
 back is below half the tolerance, so a root typically costs two integrations
-(one from the check point, one of ~1e-11 s from the first iterate). Iterates
+(one from the check point, one of ~1e-11 s from the first iterate, in a
+single first step: :data:`SHORT_SPAN`). Iterates
 are integrated from the check point before the crossing (from the segment's
 start in its first step, as the step-by-step scheme did), then from the
 latest iterate on either side of the root. Output samples are integrated
@@ -106,6 +108,15 @@ LONGEST_SAMPLE_RUN = 512
 _OUTPUT_BLOCK = 256
 #: Simulators :func:`simulate` keeps (the most recently used ones).
 _SIMULATOR_CACHE_SIZE = 8
+#: Phases whose CVODES solves its corrector by Newton iteration: CONTACT's friction
+#: regularisation and ROLL's regularised stop are stiff. The others take functional
+#: iteration (no Jacobian, no linear solve: 25 % cheaper a call in FLIGHT and STICK).
+NEWTON_PHASES = frozenset({Phase.CONTACT, Phase.ROLL})
+#: Spans (s) up to this long (the Newton iterates of a root search, ~1e-11 s) are
+#: integrated in one first step of the whole span (CVODES ``step0``, no initial
+#: step estimate) with functional iteration: a third of a restart's cost. The error
+#: test still holds; a failed step is retried shorter.
+SHORT_SPAN = 1e-8
 
 
 class _Buffered:
@@ -203,6 +214,8 @@ class _Integrators:
             # against 1.22 ms a grass bounce) but broke the beta -> -beta mirror of the
             # event times to 1.7e-7 s, where Adams keeps 3e-8 s.
             opts["linear_multistep_method"] = "adams"
+            if pm.phase not in NEWTON_PHASES:
+                opts["nonlinear_solver_iteration"] = "functional"
         opts.update(options)
         self._options = opts
         self._name = pm.phase.name.lower()
@@ -214,14 +227,20 @@ class _Integrators:
             [ca.vertcat(*[g.value(t, x, p) for g in pm.guards]), ca.vertcat(*[g.rate(t, x, p) for g in pm.guards])],
         )
         self.advance = self._grid_function(1, with_guards=True, name=f"advance_{self._name}")
+        short = {"step0": 1.0}  # the scaled time's whole span
+        if self._plugin == "cvodes":
+            short["nonlinear_solver_iteration"] = "functional"
+        self.short = _Buffered(self._grid_function(1, True, f"short_{self._name}", {**opts, **short}))
         self._grids: dict[tuple[int, bool], _Buffered] = {}
         self._lock = threading.Lock()
 
-    def _grid_function(self, n: int, with_guards: bool, name: str) -> ca.Function:
-        """``(x, p, t0, h) -> states at t0 + k h, k = 1..n`` (NX x n), with the guards there if asked."""
-        integrator = ca.integrator(
-            f"{name}_integrator", self._plugin, self._scaled, 0.0, [float(k) for k in range(1, n + 1)], self._options
-        )
+    def _grid_function(self, n: int, with_guards: bool, name: str, options: dict | None = None) -> ca.Function:
+        """``(x, p, t0, h) -> states at t0 + k h, k = 1..n`` (NX x n), with the guards there if asked.
+
+        ``options`` replace the integrator options of the phase.
+        """
+        options = self._options if options is None else options
+        integrator = ca.integrator(f"{name}_integrator", self._plugin, self._scaled, 0.0, [float(k) for k in range(1, n + 1)], options)
         X = ca.MX.sym("x", NX)
         P = ca.MX.sym("p", self._scaled["p"].numel() - 2)
         T0 = ca.MX.sym("t0")
@@ -334,6 +353,7 @@ class PhaseStepper:
         self.advance_function = integrators.advance
         self.guards = integrators.guards
         self._advance = integrators.grid(1, with_guards=True)
+        self._short = integrators.short
         self._guards = _Buffered(integrators.guards)
         self._resets: list[_Buffered | None] = [None] * len(phase_model.guards)
 
@@ -345,7 +365,7 @@ class PhaseStepper:
         if h == 0.0:
             return (np.array(x, dtype=float), *self.guard_state(t0, x, p))
         try:
-            xf, values, rates = self._advance(x, p, t0, h)
+            xf, values, rates = (self._short if h <= SHORT_SPAN else self._advance)(x, p, t0, h)
         except RuntimeError as failure:
             raise self._failure(t0, failure) from None
         return xf.copy(), values.copy(), rates.copy()
