@@ -1,9 +1,10 @@
-"""Kicks to first touchdown per CPU second at the batch kernel's default flight step and at longer ones, in one process.
+"""Kicks to first touchdown per CPU second at the batch kernel's default flight step and at shorter ones, in one process.
 
-The default FLIGHT step of quadratic drag is 0.1 s (``kernel.DRAG_FLIGHT_STEP``: a vertical
-bounce's apex, where -K|v|v is not smooth, needs it); this prices that choice against 0.2 s
-and 0.4 s on the same random kicks, plain drag (no lift) and the default physics (C_L(S)
-table, random spin). Run: ``python3 bench/bench_flight_step.py [--kicks N]``.
+The default FLIGHT step of quadratic drag is 0.4 s (``kernel.DRAG_FLIGHT_STEP``): a vertical
+bounce's apex, where -K|v|v is not smooth, is a turn of the air-relative speed at which the
+step is cut (``codegen.norm_turns``); without that cut it took 0.1 s steps. This prices the
+default against 0.1 s and 0.2 s on the same random kicks, plain drag (no lift) and the default
+physics (C_L(S) table, random spin). Run: ``python3 bench/bench_flight_step.py [--kicks N]``.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ def main() -> None:
     kicks = (rng.uniform(10, 30, n), rng.uniform(5, 45, n), rng.uniform(-20, 20, n), rng.uniform(-30, 30, (n, 3)))
     print(f"load {os.getloadavg()[0]:.2f}; {n} kicks to first touchdown, one thread, kicks per CPU-s")
     for label, air in (("plain drag", Air(lift="none")), ("default physics", Air())):
-        for step in (None, 0.2, 0.4):
+        for step in (None, 0.1, 0.2):
             steps = None if step is None else StepSizes(flight=step)
             print(f"{label:16s} flight step {'default' if step is None else f'{step} s':8s} {rate(n, air, steps, kicks) / 1e3:7.0f} k")
 

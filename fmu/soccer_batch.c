@@ -14,10 +14,12 @@
  *   asked for), each a generated Runge-Kutta step that also returns every
  *   guard's value and rate and the right-hand side at its end, the first stage of
  *   the next step (after an event it is evaluated anew, sc_rhs);
- * - in the phases with kink functions (sc_n_kinks: FLIGHT with a table), a step over
- *   which one changes sign (a branch of the right-hand side switches) is cut at the
- *   linear estimate of the crossing and taken again; that kink is not looked at for
- *   the cut step and the one after it, which starts next to it (codegen.py);
+ * - in the phases with kink functions (sc_n_kinks: FLIGHT), a step over which one
+ *   changes sign (a branch of the right-hand side switches), or over which a norm of
+ *   the right-hand side comes closer to zero than the step can follow (a turn,
+ *   sc_n_turns: the air-relative speed at the apex of a vertical bounce), is cut at
+ *   the linear estimate of the crossing and taken again; that kink is not looked at
+ *   for the cut step and the one after it, which starts next to it (codegen.py);
  * - a step reaches at most SC_GUARD_REACH times the linear prediction
  *   g / -dg/dt of an armed, falling guard's crossing. A guard that is concave
  *   on its way down (a falling ball's height) crosses before that prediction,
@@ -72,6 +74,9 @@
 #define SC_MAX_NEWTON 100
 #if SA_MAX_GUARDS > 32
 #error "the disarmed guards are a 32-bit mask: at most 32 guards per phase"
+#endif
+#if SC_MAX_KINKS > 32
+#error "the kinks not looked at are a 32-bit mask: at most 32 kink values per phase"
 #endif
 
 enum { SC_OK = 0, SC_RUNAWAY = 1, SC_NOT_FINITE = 2, SC_BAD_RESET = 3, SC_STALLED = 4 };
@@ -353,6 +358,8 @@ typedef struct {
   double c0[SC_MAX_KINKS]; /* kink functions at the step start */
   double f0[SC_NX];        /* the right-hand side at the step start */
   double h_cut;            /* > 0: the next step is cut to this length (s) at a kink */
+  double refine_h, refine_b; /* the step a first cut came from: its length (s), the kink's value at its end */
+  int refine;              /* > 0: the next step is a first cut at kink refine - 1 */
   int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold, n_short;
   long n_steps;
   unsigned disarmed, kink_off; /* kink_off: kinks not looked at for kink_hold more steps */
@@ -388,6 +395,7 @@ static void sc_load(sc_kick* k, const sc_args* a, long i) {
   k->h_cut = 0.0;
   k->kink_off = 0u;
   k->kink_hold = 0;
+  k->refine = 0;
   sc_sample(&k->o, a->n_grid, 0, k->x, k->phase);
 }
 
@@ -435,6 +443,7 @@ static int sc_plan(sc_kick* k) {
     k->h_cut = 0.0;
     k->kink_off = 0u;
     k->kink_hold = 0;
+    k->refine = 0;
     int now = se_immediate(ng, k->g0, k->r0, k->disarmed, sa_passive_mask[phase]);
     if (now >= 0) {
       memcpy(k->xe, k->x, sizeof(k->x));
@@ -465,17 +474,47 @@ static int sc_plan(sc_kick* k) {
   return 1;
 }
 
-/* the step (t, t + h] cut at the first kink that changes sign over it: its length (s),
-   or 0 if none does (far enough from the ends, SC_KINK_MARGIN); *which is that kink */
+/* a turn (a norm's least value in a step) whose singularity lies within h at a fraction
+   s of the step: the norm's argument a, its rate a' going from r0 < 0 to r1 >= 0, about a
+   parabola with a'' = (r1 - r0) / h, least a_min = a0 - r0^2 / (2 a''), the singularity at
+   a time distance sqrt(2 a_min / a'') from the least value (codegen.norm_turns) */
+static int sc_turn_matters(double r0, double r1, double a0, double h) {
+  if (!(r0 < 0.0 && r1 >= 0.0)) return 0;
+  double curvature = (r1 - r0) / h;
+  return 2.0 * (a0 - r0 * r0 / (2.0 * curvature)) < curvature * h * h;
+}
+
+/* the step (t, t + h] cut at the first kink that changes sign over it, or turn that
+   matters (sc_turn_matters): its length (s), or 0 if none does (far enough from the
+   ends, SC_KINK_MARGIN); *which is that kink (a turn by its rate's index) */
 static double sc_kink_cut(const sc_kick* k, const double* c1, double h, int* which) {
   double cut = 0.0;
-  for (int j = 0; j < sc_n_kinks[k->phase]; ++j) {
-    double a = k->c0[j], b = c1[j];
-    if (((k->kink_off >> j) & 1u) || (a < 0.0) == (b < 0.0)) continue;
+  int n_turns = sc_n_turns[k->phase], n_sharp = sc_n_kinks[k->phase] - 2 * n_turns;
+  for (int j = 0; j < n_sharp + n_turns; ++j) {
+    int i = j < n_sharp ? j : n_sharp + 2 * (j - n_sharp);
+    double a = k->c0[i], b = c1[i];
+    if ((k->kink_off >> i) & 1u) continue;
+    if (j < n_sharp ? (a < 0.0) == (b < 0.0) : !sc_turn_matters(a, b, k->c0[i + 1], h)) continue;
     double s = a / (a - b);
-    if (s > SC_KINK_MARGIN && s < 1.0 - SC_KINK_MARGIN && (cut == 0.0 || s * h < cut)) { cut = s * h; *which = j; }
+    if (s > SC_KINK_MARGIN && s < 1.0 - SC_KINK_MARGIN && (cut == 0.0 || s * h < cut)) { cut = s * h; *which = i; }
   }
   return cut;
+}
+
+/* the zero of a kink on the parabola through its values a at 0, m at h and b at H > h
+   (a and b of opposite signs), in the bracket where it changes sign: the length (s) of
+   a second cut, or 0 if the parabola gives none there */
+static double sc_kink_refined(double a, double m, double b, double h, double H) {
+  double lo = 0.0, hi = h, f_lo = a;
+  if ((m < 0.0) == (a < 0.0)) { lo = h; hi = H; f_lo = m; }
+  double d1 = (m - a) / h, d2 = ((b - m) / (H - h) - d1) / H;
+  double s = lo + f_lo * (hi - lo) / (f_lo - ((m < 0.0) == (a < 0.0) ? b : m)); /* the secant in the bracket */
+  for (int it = 0; it < 4; ++it) { /* Newton on the parabola a + d1 s + d2 s (s - h) */
+    double value = a + s * (d1 + d2 * (s - h)), slope = d1 + d2 * (2.0 * s - h);
+    if (slope == 0.0) break;
+    s -= value / slope;
+  }
+  return (s > lo && s < hi) ? s : 0.0;
 }
 
 /* finish the planned step from its end state x1, guard values and rates g1, r1, kink
@@ -485,13 +524,24 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   int phase = k->phase, ng = sa_n_guards[phase], fire;
   double h = k->t_next - k->t, s_end = 1.0;
   k->have[1 - k->cur] = 0;
-  if (sc_n_kinks[phase]) {
+  if (sc_n_kinks[phase] && k->refine > 0) {
+    /* a first cut: its end and the step it came from give the kink's parabola, and the
+       step is taken once more to its zero (the local error of a step across a kink at a
+       distance e from its end is of order e^3 to e^4) */
+    int j = k->refine - 1;
+    k->refine = 0;
+    double cut = sc_kink_refined(k->c0[j], c1[j], k->refine_b, h, k->refine_h);
+    if (cut > 0.0 && fabs(cut - h) > SC_KINK_MARGIN * h) { k->h_cut = cut; return; }
+  } else if (sc_n_kinks[phase]) {
     int j = 0;
     double cut = sc_kink_cut(k, c1, h, &j);
     if (cut > 0.0) { /* taken again, shorter: this step is dropped */
       k->h_cut = cut;
       k->kink_off = 1u << j;
       k->kink_hold = 2;
+      k->refine = j + 1;
+      k->refine_h = h;
+      k->refine_b = c1[j];
       return;
     }
   }

@@ -13,7 +13,7 @@ turned into C by :class:`casadi.CodeGenerator`:
 ``sc_rhs_<k>(t, x, p) -> f``
     The right-hand side at a state (the first stage after an event).
 ``sc_knk_<k>(t, x, p) -> c``
-    The kink functions at a state.
+    The kink functions and norm turns at a state (:func:`step_kinks`).
 ``sc_grd_<k>(t, x, p) -> (g, r)``
     Guard values and rates at a state.
 ``sc_rst_<k>_<j>(t, x, p) -> (x_plus, next_phase)``
@@ -46,9 +46,13 @@ piecewise smooth, and a Runge-Kutta step across a switch of a branch loses the o
 of the method. In the phases of :data:`KINK_PHASES` the operands of every comparison
 in the right-hand side that depends on the time or state give a kink function
 a - b (for ``a < b``); a step over which one changes sign is cut at its linear
-estimate of the crossing and taken again, so the kink lies within a few per cent of
-a step from the step's end (the local error of a step with a kink at a distance
-delta from its end is of order delta^4).
+estimate of the crossing and taken again; the end of that cut step and the two ends
+of the step it came from give the kink's parabola, and the step is cut once more at
+its zero (the local error of a step with a kink at a distance delta from its end is
+of order delta^3 to delta^4). A regularised norm sqrt(a) (the air-relative speed) is
+not smooth where it vanishes; where its least value in a step is so small that its
+singularity lies within the step, the step is cut at that turn in the same way
+(:func:`norm_turns`).
 """
 
 from __future__ import annotations
@@ -125,6 +129,40 @@ def kink_functions(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
     return ca.densify(ca.vertcat(*kinks)) if kinks else ca.SX(0, 1)
 
 
+def norm_turns(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
+    """The turns of the square roots of a phase in :data:`KINK_PHASES` (empty for the others), symbolic.
+
+    A pair (a', a) for every distinct ``sqrt(a)`` in the phase's right-hand side
+    whose argument depends on the time or the state, a' its rate along the flow.
+    Such a root is a regularised norm (the air-relative speed sqrt(v_rel.v_rel +
+    eps^2) of drag and spin decay, |w x v_rel| of the spin parameter): analytic
+    while a > 0 and not smooth where the norm vanishes (-K |v| v at the apex of a
+    vertical bounce). a' goes from negative to positive where the norm is least;
+    if a is about parabolic there with a'' = 2 |da^(1/2)/dt|^2, the norm's
+    singularity lies at a time distance sqrt(2 a_min / a'') from that minimum, and
+    the kernel cuts a step at the turn when that distance is below the step.
+    """
+    if pm.phase not in KINK_PHASES:
+        return ca.SX(0, 1)
+    f = ca.densify(pm.rhs(t, x, p))
+    rhs = ca.Function("rhs", [t, x, p], [f])
+    nodes = rhs.instructions_sx()
+    moving = ca.vertcat(t, x)
+    arguments = []
+    for k in range(rhs.n_instructions()):
+        if rhs.instruction_id(k) == ca.OP_SQRT and ca.depends_on(nodes[k], moving):
+            argument = nodes[k].dep(0)
+            if not any(ca.is_equal(argument, other, 8) for other in arguments):
+                arguments.append(argument)
+    pairs = [entry for argument in arguments for entry in (_along_flow(argument, t, x, f), argument)]
+    return ca.densify(ca.vertcat(*pairs)) if pairs else ca.SX(0, 1)
+
+
+def step_kinks(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
+    """The kink functions (:func:`kink_functions`) then the pairs of :func:`norm_turns`: what a step is cut at."""
+    return ca.vertcat(kink_functions(pm, t, x, p), norm_turns(pm, t, x, p))
+
+
 #: Common subexpressions (parameter groups, the speed shared by drag and spin
 #: decay, stage-invariant terms) are computed once: ~25 % fewer operations per step.
 FUNCTION_OPTIONS = {"cse": True}
@@ -150,7 +188,7 @@ def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> lis
 
     x_next = rk_step(stage, t, x, h, tableau)
     g_next, r_next = _guard_outputs(pm, t + h, x_next, p)
-    kinks = kink_functions(pm, t, x, p)
+    kinks = step_kinks(pm, t, x, p)
     c_next = ca.substitute(kinks, ca.vertcat(t, x), ca.vertcat(t + h, x_next)) if kinks.numel() else kinks
     f_next = ca.densify(pm.rhs(t + h, x_next, p))
     functions = [
@@ -307,15 +345,17 @@ def _lanes(functions: dict[Phase, list[ca.Function]]) -> str:
 
 
 def _dispatch(model: HybridModel, functions: dict[Phase, list[ca.Function]]) -> str:
-    """C switch functions that route a phase code to its generated Functions, and the tables ``sc_dense``, ``sc_n_kinks``."""
+    """C switch functions that route a phase code to its generated Functions, and the tables ``sc_dense``, ``sc_n_kinks``, ``sc_n_turns``."""
     width = model.automaton.max_guards
     n_kinks = {phase: phase_set[3].nnz_out(0) for phase, phase_set in functions.items()}
+    n_turns = {phase: norm_turns(model.phases[phase], model.t, model.x, model.p).numel() // 2 for phase in functions}
     lines = [
         f"#define SC_NP {model.p.numel()}",
         f"#define SC_MAX_KINKS {max([1, *n_kinks.values()])}",
         "static const int sc_dense[SA_N_PHASES] = {" + ", ".join(
             str(int(ph in DENSE_PHASES and ph in model.phases)) for ph in Phase) + "};",
         "static const int sc_n_kinks[SA_N_PHASES] = {" + ", ".join(str(n_kinks.get(ph, 0)) for ph in Phase) + "};",
+        "static const int sc_n_turns[SA_N_PHASES] = {" + ", ".join(str(n_turns.get(ph, 0)) for ph in Phase) + "};",
     ]
     adv = ["static void sc_advance(int phase, double t, const double* x, const double* p, double h, const double* f,",
            "                       double* xn, double* g, double* r, double* c, double* fn, double* w) {",

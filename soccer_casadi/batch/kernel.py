@@ -15,7 +15,10 @@ Accuracy
 Each phase is integrated with an explicit Runge-Kutta method (Butcher's
 order 6 by default) at a fixed step (:class:`StepSizes`); in FLIGHT a step over
 which a branch of the right-hand side switches (a table's knot, the crisis's
-blend: :func:`~soccer_casadi.batch.codegen.kink_functions`) is cut there. In
+blend: :func:`~soccer_casadi.batch.codegen.kink_functions`), or over which a norm
+in it comes closer to zero than the step can follow (the air-relative speed at the
+apex of a vertical bounce: :func:`~soccer_casadi.batch.codegen.norm_turns`), is cut
+there. In
 FLIGHT, events (apex, touchdown) and plane crossings are located on the quintic
 Hermite interpolant of the step (its dense output) to 1e-12 s; in the other
 phases by Newton iteration on the guard of the Runge-Kutta step itself. With the
@@ -225,19 +228,24 @@ class BatchResult:
 
 #: FLIGHT steps (s) per drag law, lift law and wind profile; an air model takes the
 #: shortest of its three. Measured against simulate() at 1e-10 on random spinning kicks
-#: (landing and apex, worst of 8-12 kicks, seed 6; bench/results/batch.md), with the
-#: steps cut at the kinks of tables and of max/min/abs (codegen.kink_functions): quadratic
-#: drag without lift 0.4 s gives 0.02 mm and 1e-6 s; the C_L(S) table at 0.2 s 0.02 mm
-#: and 1.4e-6 s (0.3 s: 1.2e-5 s); the power-law lift at 0.2 s 0.005 mm and 6e-7 s; the
-#: per-axis ``paper`` law at 0.4 s 0.006 mm; the drag crisis at 0.1 s 0.09 mm and 6.7e-6 s
-#: (0.15 s: 1.3e-5 s); the C_d(Re) table at 0.1 s 2e-4 mm (0.2 s: 1.1e-5 s); a wind time
-#: table at 0.4 s 0.03 mm and 1.3e-6 s; the log wind profile at 0.05 s 0.13 mm and 2e-6 s
-#: (0.1 s: 1.5e-5 s). Quadratic drag -K |v| v is not smooth where the velocity vanishes, at
-#: the apex of a vertical bounce (a drop test), and no kink function marks that point: at
-#: 0.2 s the drop test's rest came 3.6e-4 s off simulate() after 25 bounces (0.05 s: 2e-6 s,
-#: 0.1 s: 3.3e-5 s; tests/test_conformance.py, drop), so quadratic drag takes 0.1 s (the
-#: per-axis law's |v_i| are kinks, cut where each component turns).
-DRAG_FLIGHT_STEP = {"quadratic": 0.1, "paper": 0.4, "crisis": 0.1, "table": 0.1}
+#: (landing and apex, worst of 12 kicks, seed 6 unless said; bench/results/batch.md), with
+#: the steps cut at the kinks of tables and of max/min/abs (codegen.kink_functions), each cut
+#: refined once on the parabola through the kink's three values, and at the turns of the
+#: right-hand side's norms where their singularity comes within a step (codegen.norm_turns:
+#: -K |v_rel| v_rel at the apex of a vertical bounce, the drop test's 25 bounces now rest
+#: 4e-7 s from simulate() at 0.4 s; 3.6e-4 s at 0.2 s without the turn cut). Quadratic drag
+#: without lift 0.4 s: 0.02 mm and 5e-7 s; the C_L(S) table 0.2 s: 0.006 mm and 2.3e-7 s (0.3 s:
+#: 0.06 mm and 2.3e-6 s to touchdown, but the conformance suite's gust kick then rests 4.1 mm
+#: off after bouncing with the spin the grass gave it; 0.2 s: 0.18 mm); the power-law lift at
+#: 0.2 s 0.005 mm and 6e-7 s; the per-axis ``paper`` law at 0.4 s 0.006 mm; the drag crisis at
+#: 0.1 s 0.09 mm and 6.7e-6 s (0.15 s: 1.3e-5 s; the width 0.002 of its softplus blend, not a
+#: kink at these steps: with a width of 1e-7 the error is 2e-8 s at 0.1 s and 9.6e-7 s at 0.2 s);
+#: the C_d(Re) table with the C_L(S) table at 0.1 s (0.2 s: 0.004 mm and 1.4e-7 s on these 12
+#: kicks, but 1.1e-5 s at an apex of tests/test_batch_exact.py's, with or without the refined
+#: cut: near the least speed a kink Re - Re_i can cross zero twice within a step); a
+#: wind time table at 0.4 s 0.03 mm and 1.3e-6 s (8 kicks); the log wind profile at 0.05 s
+#: 0.13 mm and 2e-6 s (0.1 s: 1.5e-5 s; 8 kicks).
+DRAG_FLIGHT_STEP = {"quadratic": 0.4, "paper": 0.4, "crisis": 0.1, "table": 0.1}
 LIFT_FLIGHT_STEP = {"none": 0.4, "power": 0.2, "table": 0.2}
 WIND_FLIGHT_STEP = {"constant": 0.4, "table": 0.4, "log": 0.05}
 
