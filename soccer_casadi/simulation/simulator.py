@@ -60,7 +60,10 @@ computed from) are bitwise the same for any output sampling ``dt``.
 
 After an event that keeps the phase (an apex, a passive mark), the guards that
 were disarmed before it and its own stay disarmed until they are positive
-again, as in the C event engine (``se_disarm_after``).
+again, as in the C event engine (``se_disarm_after``). One that keeps the
+state as well (the apex) is recorded on the way: the integration goes on
+through it in the same chunk, on the same check grid, and the passive guards
+do not size the chunks.
 
 Integrators are built once per phase structure (the phase's DAE, guards, step
 bound and tolerances) and shared by every :class:`Simulator` of that structure;
@@ -532,8 +535,14 @@ class Simulator:
                     break
                 continue
             t_start = t
-            t, x, hit, disarmed, checks = run.segment(stepper, t, x, (g, r), disarmed, t_end, progress)
-            run.sample_segment(stepper, checks, grid.inside(t_start, t, closed=hit is None), dt)
+            t, x, hit, disarmed, checks, marks = run.segment(stepper, t, x, (g, r), disarmed, t_end, progress)
+            bounds = [t_start, *(mark[0] for mark in marks), t]
+            times = [
+                time
+                for k in range(len(bounds) - 1)
+                for time in grid.inside(bounds[k], bounds[k + 1], closed=hit is None and k == len(bounds) - 2)
+            ]
+            run.sample_segment(stepper, checks, times, dt, marks)
             if hit is None:
                 continue
             phase, x, disarmed, stop = run.fire(pm, hit, t, x, disarmed)
@@ -612,8 +621,12 @@ class _Run:
         disarmed: set[int],
         t_end: float,
         progress: Callable[[float], None] | None,
-    ) -> tuple[float, np.ndarray, int | None, set[int], tuple[list[float], list[np.ndarray]]]:
+    ) -> tuple[float, np.ndarray, int | None, set[int], tuple[list[float], list[np.ndarray]], list[tuple[float, np.ndarray]]]:
         """Integrate one phase from (t, x) to its first event or to ``t_end``, chunk by chunk.
+
+        An event that keeps the phase and the state (an apex: :meth:`_pass_through`)
+        is recorded on the way and the chunk goes on through it, with the same
+        check grid.
 
         The check points are :data:`CHECKS_PER_STEP` a ``max_step``, from the
         phase's start. A chunk ends at the first check point past
@@ -647,25 +660,28 @@ class _Run:
 
         Returns
         -------
-        t, x, hit, disarmed, checks
+        t, x, hit, disarmed, checks, marks
             The event time (s) and state, or ``t_end`` and the state there; the
             index of the guard that fired, or None; the guards not armed at the
             event or the end; the step points passed (the start and every
             :data:`CHECKS_PER_STEP`-th check point), as a list of times (s) and a
-            list of states.
+            list of states; the (time (s), state) of each event passed through.
         """
         g, r = start
         phase = stepper.phase_model.phase
         spacing = stepper.phase_model.max_step / CHECKS_PER_STEP
         n = CHECKS_PER_STEP << max(self._intervals.get(phase, FIRST_CHUNK) - 1, 0).bit_length()
         checks: tuple[list[float], list[np.ndarray]] = ([t], [x])
+        marks: list[tuple[float, np.ndarray]] = []
+        passive = self.model.automaton.passive_guards(phase)
         done = 0  # check points passed in this segment
         previous = None  # guard rates one check interval before t
         longest = LONGEST_CHUNK * CHECKS_PER_STEP  # halved after a failed chunk
         while t < t_end:
             room = min(longest, int((t_end - t) // spacing))
             if room > 0:
-                due = CHUNK_MARGIN * _predicted_crossing(g, r, previous, disarmed, spacing)
+                # a passive guard's crossing (an apex) is passed through: it does not end a chunk
+                due = CHUNK_MARGIN * _predicted_crossing(g, r, previous, disarmed | passive, spacing)
                 # to the first check point past the predicted time if there is one, else as grown
                 count = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, due)] if due < room else math.inf
                 if count > room:
@@ -687,17 +703,15 @@ class _Run:
                 x_end, g_end, r_end = stepper.advance(x, self.p, t, t_end - t)
                 states, values, rates = x_end[:, None], g_end[:, None], r_end[:, None]
                 first = 0
-            hit = self._scan(stepper, t, x, times, states, (g, r), (values, rates), disarmed, done, checks)
+            hit, disarmed = self._scan_through(stepper, (t, x, g, r), (times, states, values, rates), disarmed, done, checks, marks)
             passed = len(times) if hit is None else hit[3]
             # the step points are where samples and root searches start from
             checks[0].extend(times[first:passed:CHECKS_PER_STEP])
             checks[1].extend(states[:, first:passed:CHECKS_PER_STEP].T)
             if hit is not None:
-                t_event, x_event, j, k = hit
+                t_event, x_event, j, _ = hit
                 self._intervals[phase] = len(checks[0])
-                disarmed = {i for i in disarmed if not np.any(values[i, :k] > 0.0)}
-                return t_event, x_event, j, disarmed, checks
-            disarmed = {j for j in disarmed if not np.any(values[j] > 0.0)}
+                return t_event, x_event, j, disarmed, checks, marks
             previous = rates[:, -2] if len(times) > 1 else r
             longest = LONGEST_CHUNK * CHECKS_PER_STEP
             t, x, g, r = times[-1], states[:, -1], values[:, -1], rates[:, -1]
@@ -705,7 +719,65 @@ class _Run:
             if progress is not None:
                 progress(min(t / t_end, 1.0))
             n = 2 * n
-        return t, x, None, disarmed, checks
+        return t, x, None, disarmed, checks, marks
+
+    def _scan_through(
+        self, stepper: PhaseStepper, start: tuple, chunk: tuple, disarmed: set[int], done: int, steps: tuple, marks: list
+    ) -> tuple[tuple[float, np.ndarray, int, int] | None, set[int]]:
+        """:meth:`_scan` of a chunk, on through the events that keep the phase and the state.
+
+        ``start`` is (t, x, guard values, guard rates) at the chunk's start,
+        ``chunk`` its (times, states, guard values, guard rates); ``disarmed``,
+        ``done`` and ``steps`` as for :meth:`_scan`. An event that keeps the phase
+        and the state (:meth:`_pass_through`) is recorded, its (time (s), state)
+        appended to ``marks``, and the scan goes on from it over the rest of the
+        chunk. Returns the first other event (as :meth:`_scan`, the interval index
+        counted from the chunk's start), or None, and the guards not armed there
+        or at the chunk's end.
+        """
+        t, x, g, r = start
+        times, states, values, rates = chunk
+        start = (g, r)
+        offset = 0  # the scan starts in the chunk's interval offset, at (t, x)
+        while True:
+            hit = self._scan(
+                stepper, t, x, times[offset:], states[:, offset:], start,
+                (values[:, offset:], rates[:, offset:]), disarmed, done + offset, steps,
+            )
+            if hit is None:
+                return None, {j for j in disarmed if not np.any(values[j, offset:] > 0.0)}
+            t_event, x_event, j, k = hit
+            k += offset
+            disarmed = {i for i in disarmed if not np.any(values[i, offset:k] > 0.0)}
+            passed = self._pass_through(stepper, j, t_event, x_event, disarmed)
+            if passed is None:
+                return (t_event, x_event, j, k), disarmed
+            disarmed, start, immediate = passed
+            marks.append((t_event, x_event))
+            if immediate is not None:
+                return (t_event, x_event, immediate, k), disarmed
+            t, x, offset = t_event, x_event, k
+
+    def _pass_through(
+        self, stepper: PhaseStepper, j: int, t: float, x: np.ndarray, disarmed: set[int]
+    ) -> tuple[set[int], tuple[np.ndarray, np.ndarray], int | None] | None:
+        """Record guard j's event at (t, x) if it keeps the phase and the state (a passive mark: the apex).
+
+        Returns None (nothing recorded) for any other event, else the guards not
+        armed after it (as :meth:`fire`), the guard values and rates there, and
+        the guard that fires at once there (:meth:`immediate_event`) or None.
+        """
+        phase = stepper.phase_model.phase
+        passive = self.model.automaton.passive_guards(phase)
+        if j not in passive:
+            return None
+        x_plus, code = stepper.reset(j, t, x, self.p)
+        if code != phase or not np.array_equal(x_plus, x):
+            return None
+        self._record(stepper.phase_model, j, code, t, x)
+        disarmed = set(disarmed) | {j}
+        g, r = stepper.guard_state(t, x, self.p)
+        return disarmed, (g, r), self.immediate_event(g, r, disarmed, passive)
 
     def _scan(
         self,
@@ -930,11 +1002,7 @@ class _Run:
         """
         stepper = self.simulator._steppers[pm.phase]
         x_plus, code = stepper.reset(j, t, x, self.p)
-        after = None if code == STOP else Phase(code)
-        kind = self.simulator.model.automaton.event_kind(pm.phase, j, code)
-        self.events.append(Event(kind, t, x[0:3].copy(), x[3:6].copy(), x[6:9].copy(), pm.phase, after))
-        if len(self.events) > MAX_EVENTS:
-            raise SimulationError(f"more than {MAX_EVENTS} events: the model chatters; check the ground parameters")
+        after = self._record(pm, j, code, t, x)
         if after is None:
             self.sample(t, x, pm.phase)
             return pm.phase, x, set(), True
@@ -947,15 +1015,30 @@ class _Run:
             return after, x_plus, set(disarmed) | {j}, False
         return after, x_plus, {j} if not pm.guards[j].switching else set(), after == Phase.REST
 
+    def _record(self, pm: PhaseModel, j: int, code: int, t: float, x: np.ndarray) -> Phase | None:
+        """Append guard j's event at (t, x), whose reset leads to phase ``code``; the phase after it (None: a stop)."""
+        after = None if code == STOP else Phase(code)
+        kind = self.model.automaton.event_kind(pm.phase, j, code)
+        self.events.append(Event(kind, t, x[0:3].copy(), x[3:6].copy(), x[6:9].copy(), pm.phase, after))
+        if len(self.events) > MAX_EVENTS:
+            raise SimulationError(f"more than {MAX_EVENTS} events: the model chatters; check the ground parameters")
+        return after
+
     def sample_segment(
-        self, stepper: PhaseStepper, checks: tuple[list[float], list[np.ndarray]], times: list[float], dt: float
+        self,
+        stepper: PhaseStepper,
+        checks: tuple[list[float], list[np.ndarray]],
+        times: list[float],
+        dt: float,
+        marks: list[tuple[float, np.ndarray]],
     ) -> None:
-        """Sample one phase segment at the output ``times`` (s).
+        """Sample one phase segment at the output ``times`` (s), with the events passed through in it.
 
         A sample is integrated from the last check point before it; with samples
         closer than the check points (``dt`` < ``max_step``), the ones after it
-        follow on the uniform output grid, in runs of a power of two up to
-        :data:`LONGEST_SAMPLE_RUN` samples per integrator call.
+        follow on the uniform output grid, in runs of :data:`_RUN_SIZES` up to
+        :data:`LONGEST_SAMPLE_RUN` samples per integrator call, on through the
+        ``marks`` (events that kept the state), whose samples go in between.
 
         Parameters
         ----------
@@ -963,27 +1046,39 @@ class _Run:
         checks : tuple of list
             The segment's check points: times (s) and states, from its start.
         times : list of float
-            Output times inside the segment (s).
+            Output times inside the segment (s), none at a mark's time.
         dt : float
             Output interval (s).
+        marks : list of tuple
+            (time (s), state) of the events passed through, in time order.
         """
         phase = stepper.phase_model.phase
         check_times, check_states = checks
         done = 0
+        pending = list(reversed(marks))
+
+        def marked_before(time: float) -> None:
+            while pending and pending[-1][0] < time:
+                self.sample(*pending.pop(), phase)
+
         while done < len(times):
             k = bisect.bisect_right(check_times, times[done]) - 1
             x = stepper.advance(check_states[k], self.p, check_times[k], times[done] - check_times[k])[0]
+            marked_before(times[done])
             self.sample(times[done], x, phase)
             done += 1
             # With dt >= max_step the next sample has a check point of its own after this one.
             while done < len(times) and dt < stepper.phase_model.max_step:
-                n = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, min(len(times) - done, LONGEST_SAMPLE_RUN)) - 1]
+                marked_before(times[done])
+                before = bisect.bisect_left(times, pending[-1][0], done) if pending else len(times)
+                n = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, min(before - done, LONGEST_SAMPLE_RUN)) - 1]
                 states = stepper.samples(x, self.p, times[done - 1], dt, n)
                 self.times.extend(times[done : done + n])
                 self.states.extend(states.T)
                 self.phases.extend([int(phase)] * n)
                 x = states[:, -1]
                 done += n
+        marked_before(math.inf)
 
     def sample(self, t: float, x: np.ndarray, phase: Phase) -> None:
         self.times.append(t)
