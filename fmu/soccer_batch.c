@@ -18,8 +18,10 @@
  *   changes sign (a branch of the right-hand side switches), or over which a norm of
  *   the right-hand side comes closer to zero than the step can follow (a turn,
  *   sc_n_turns: the air-relative speed at the apex of a vertical bounce), is cut at
- *   the linear estimate of the crossing and taken again; that kink is not looked at
- *   for the cut step and the one after it, which starts next to it (codegen.py);
+ *   the estimate of the crossing (the zero of the kink's parabola through its values
+ *   at the step's ends and at the start of the step before; linear in a phase's first
+ *   step, and then refined once on the cut step) and taken again; that kink is not
+ *   looked at for the cut step and the one after it, which starts next to it (codegen.py);
  * - a step reaches at most SC_GUARD_REACH times the linear prediction
  *   g / -dg/dt of an armed, falling guard's crossing. A guard that is concave
  *   on its way down (a falling ball's height) crosses before that prediction,
@@ -356,11 +358,12 @@ typedef struct {
   double x[SC_NX], xe[SC_NX];
   double g0[SA_MAX_GUARDS], r0[SA_MAX_GUARDS];
   double c0[SC_MAX_KINKS]; /* kink functions at the step start */
+  double c_prev[SC_MAX_KINKS], h_prev; /* ... at the start of the step before it, and its length (s) */
   double f0[SC_NX];        /* the right-hand side at the step start */
   double h_cut;            /* > 0: the next step is cut to this length (s) at a kink */
   double refine_h, refine_b; /* the step a first cut came from: its length (s), the kink's value at its end */
   int refine;              /* > 0: the next step is a first cut at kink refine - 1 */
-  int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold, n_short;
+  int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold, n_short, have_prev;
   long n_steps;
   unsigned disarmed, kink_off; /* kink_off: kinks not looked at for kink_hold more steps */
   sc_jetv jets[2]; /* jets[cur] belongs to the step start */
@@ -396,6 +399,7 @@ static void sc_load(sc_kick* k, const sc_args* a, long i) {
   k->kink_off = 0u;
   k->kink_hold = 0;
   k->refine = 0;
+  k->have_prev = 0;
   sc_sample(&k->o, a->n_grid, 0, k->x, k->phase);
 }
 
@@ -444,6 +448,7 @@ static int sc_plan(sc_kick* k) {
     k->kink_off = 0u;
     k->kink_hold = 0;
     k->refine = 0;
+    k->have_prev = 0;
     int now = se_immediate(ng, k->g0, k->r0, k->disarmed, sa_passive_mask[phase]);
     if (now >= 0) {
       memcpy(k->xe, k->x, sizeof(k->x));
@@ -484,23 +489,6 @@ static int sc_turn_matters(double r0, double r1, double a0, double h) {
   return 2.0 * (a0 - r0 * r0 / (2.0 * curvature)) < curvature * h * h;
 }
 
-/* the step (t, t + h] cut at the first kink that changes sign over it, or turn that
-   matters (sc_turn_matters): its length (s), or 0 if none does (far enough from the
-   ends, SC_KINK_MARGIN); *which is that kink (a turn by its rate's index) */
-static double sc_kink_cut(const sc_kick* k, const double* c1, double h, int* which) {
-  double cut = 0.0;
-  int n_turns = sc_n_turns[k->phase], n_sharp = sc_n_kinks[k->phase] - 2 * n_turns;
-  for (int j = 0; j < n_sharp + n_turns; ++j) {
-    int i = j < n_sharp ? j : n_sharp + 2 * (j - n_sharp);
-    double a = k->c0[i], b = c1[i];
-    if ((k->kink_off >> i) & 1u) continue;
-    if (j < n_sharp ? (a < 0.0) == (b < 0.0) : !sc_turn_matters(a, b, k->c0[i + 1], h)) continue;
-    double s = a / (a - b);
-    if (s > SC_KINK_MARGIN && s < 1.0 - SC_KINK_MARGIN && (cut == 0.0 || s * h < cut)) { cut = s * h; *which = i; }
-  }
-  return cut;
-}
-
 /* the zero of a kink on the parabola through its values a at 0, m at h and b at H > h
    (a and b of opposite signs), in the bracket where it changes sign: the length (s) of
    a second cut, or 0 if the parabola gives none there */
@@ -515,6 +503,42 @@ static double sc_kink_refined(double a, double m, double b, double h, double H) 
     s -= value / slope;
   }
   return (s > lo && s < hi) ? s : 0.0;
+}
+
+/* the zero in (0, 1) of a kink that goes from a at the step start to b at its end, as a
+   fraction of the step h: on the parabola through its value at the start of the step
+   before (length h_prev; prev > 0 if there is one, the kink's sign the same there) and the
+   two ends, else the linear estimate; *refined: the parabola's */
+static double sc_kink_zero(double c_prev, double a, double b, double h_prev, double h, int prev, int* refined) {
+  double s = a / (a - b);
+  *refined = 0;
+  if (prev && (c_prev < 0.0) == (a < 0.0)) {
+    double along = sc_kink_refined(c_prev, a, b, h_prev, h_prev + h);
+    if (along > h_prev) { s = (along - h_prev) / h; *refined = 1; }
+  }
+  return s;
+}
+
+/* the step (t, t + h] cut at the first kink that changes sign over it, or turn that
+   matters (sc_turn_matters): its length (s), or 0 if none does (far enough from the
+   ends, SC_KINK_MARGIN); *which is that kink (a turn by its rate's index), *refined
+   whether the cut is on a parabola (sc_kink_zero) */
+static double sc_kink_cut(const sc_kick* k, const double* c1, double h, int* which, int* refined) {
+  double cut = 0.0;
+  int n_turns = sc_n_turns[k->phase], n_sharp = sc_n_kinks[k->phase] - 2 * n_turns;
+  for (int j = 0; j < n_sharp + n_turns; ++j) {
+    int i = j < n_sharp ? j : n_sharp + 2 * (j - n_sharp), on_parabola = 0;
+    double a = k->c0[i], b = c1[i];
+    if ((k->kink_off >> i) & 1u) continue;
+    if (j < n_sharp ? (a < 0.0) == (b < 0.0) : !sc_turn_matters(a, b, k->c0[i + 1], h)) continue;
+    double s = j < n_sharp ? sc_kink_zero(k->c_prev[i], a, b, k->h_prev, h, k->have_prev, &on_parabola) : a / (a - b);
+    if (s > SC_KINK_MARGIN && s < 1.0 - SC_KINK_MARGIN && (cut == 0.0 || s * h < cut)) {
+      cut = s * h;
+      *which = i;
+      *refined = on_parabola;
+    }
+  }
+  return cut;
 }
 
 /* finish the planned step from its end state x1, guard values and rates g1, r1, kink
@@ -533,13 +557,13 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
     double cut = sc_kink_refined(k->c0[j], c1[j], k->refine_b, h, k->refine_h);
     if (cut > 0.0 && fabs(cut - h) > SC_KINK_MARGIN * h) { k->h_cut = cut; return; }
   } else if (sc_n_kinks[phase]) {
-    int j = 0;
-    double cut = sc_kink_cut(k, c1, h, &j);
+    int j = 0, refined = 0;
+    double cut = sc_kink_cut(k, c1, h, &j, &refined);
     if (cut > 0.0) { /* taken again, shorter: this step is dropped */
       k->h_cut = cut;
       k->kink_off = 1u << j;
       k->kink_hold = 2;
-      k->refine = j + 1;
+      k->refine = refined ? 0 : j + 1;
       k->refine_h = h;
       k->refine_b = c1[j];
       return;
@@ -575,7 +599,10 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   memcpy(k->x, x1, sizeof(k->x));
   memcpy(k->g0, g1, ng * sizeof(double));
   memcpy(k->r0, r1, ng * sizeof(double));
+  memcpy(k->c_prev, k->c0, sc_n_kinks[phase] * sizeof(double));
   memcpy(k->c0, c1, sc_n_kinks[phase] * sizeof(double));
+  k->h_prev = h;
+  k->have_prev = 1;
   memcpy(k->f0, f1, sizeof(k->f0));
   k->h_cut = 0.0;
   if (k->kink_hold > 0 && --k->kink_hold == 0) k->kink_off = 0u;

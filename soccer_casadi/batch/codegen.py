@@ -46,9 +46,11 @@ piecewise smooth, and a Runge-Kutta step across a switch of a branch loses the o
 of the method. In the phases of :data:`KINK_PHASES` the operands of every comparison
 in the right-hand side that depends on the time or state give a kink function
 a - b (for ``a < b``); a step over which one changes sign is cut at its linear
-estimate of the crossing and taken again; the end of that cut step and the two ends
-of the step it came from give the kink's parabola, and the step is cut once more at
-its zero (the local error of a step with a kink at a distance delta from its end is
+estimate of the crossing and taken again. The estimate is the zero of the parabola
+through the kink's values at the two ends of the step and at the start of the step
+before; at the first step of a phase it is linear, and then the end of the cut step
+and the two ends of the step it came from give the parabola, and the step is cut once
+more at its zero (the local error of a step with a kink at a distance delta from its end is
 of order delta^3 to delta^4). A regularised norm sqrt(a) (the air-relative speed) is
 not smooth where it vanishes; where its least value in a step is so small that its
 singularity lies within the step, the step is cut at that turn in the same way

@@ -229,13 +229,14 @@ class BatchResult:
 #: FLIGHT steps (s) per drag law, lift law and wind profile; an air model takes the
 #: shortest of its three. Measured against simulate() at 1e-10 on random spinning kicks
 #: (landing and apex, worst of 12 kicks, seed 6 unless said; bench/results/batch.md), with
-#: the steps cut at the kinks of tables and of max/min/abs (codegen.kink_functions), each cut
-#: refined once on the parabola through the kink's three values, and at the turns of the
+#: the steps cut at the kinks of tables and of max/min/abs (codegen.kink_functions), where the
+#: parabola through the kink's values at the step's ends and at the start of the step before
+#: puts its zero (after an event: the linear estimate, the cut step refined once), and at the turns of the
 #: right-hand side's norms where their singularity comes within a step (codegen.norm_turns:
 #: -K |v_rel| v_rel at the apex of a vertical bounce, the drop test's 25 bounces now rest
 #: 4e-7 s from simulate() at 0.4 s; 3.6e-4 s at 0.2 s without the turn cut). Quadratic drag
-#: without lift 0.4 s: 0.02 mm and 5e-7 s; the C_L(S) table 0.2 s: 0.006 mm and 2.3e-7 s (0.3 s:
-#: 0.06 mm and 2.3e-6 s to touchdown, but the conformance suite's gust kick then rests 4.1 mm
+#: without lift 0.4 s: 0.02 mm and 5e-7 s; the C_L(S) table 0.2 s: 0.007 mm and 4e-7 s (1.4e-6 s
+#: with the linear estimate alone; 0.3 s: 0.06 mm and 2.7e-6 s to touchdown, but the conformance suite's gust kick then rests 4.1 mm
 #: off after bouncing with the spin the grass gave it; 0.2 s: 0.18 mm); the power-law lift at
 #: 0.2 s 0.005 mm and 6e-7 s; the per-axis ``paper`` law at 0.4 s 0.006 mm; the drag crisis at
 #: 0.1 s 0.09 mm and 6.7e-6 s (0.15 s: 1.3e-5 s; the width 0.002 of its softplus blend, not a
