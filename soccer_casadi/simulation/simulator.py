@@ -107,6 +107,10 @@ CHECKS_PER_STEP = 8
 CHUNK_MARGIN = 1.5
 #: Output samples in one integrator call at most.
 LONGEST_SAMPLE_RUN = 512
+#: A run of output samples may go this share past the last sample it is for (up to the
+#: next of :data:`_RUN_SIZES`) rather than take a second call: past the end of a rolling
+#: ball's phase, in its stiff stop, far more would cost more than the call saved.
+SAMPLE_OVERRUN = 0.25
 #: Samples per call of the mapped output Functions (accelerations and forces).
 _OUTPUT_BLOCK = 256
 #: Simulators :func:`simulate` keeps (the most recently used ones).
@@ -1069,16 +1073,42 @@ class _Run:
             done += 1
             # With dt >= max_step the next sample has a check point of its own after this one.
             while done < len(times) and dt < stepper.phase_model.max_step:
-                marked_before(times[done])
-                before = bisect.bisect_left(times, pending[-1][0], done) if pending else len(times)
-                n = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, min(before - done, LONGEST_SAMPLE_RUN)) - 1]
-                states = stepper.samples(x, self.p, times[done - 1], dt, n)
-                self.times.extend(times[done : done + n])
-                self.states.extend(states.T)
-                self.phases.extend([int(phase)] * n)
-                x = states[:, -1]
+                states = self._sample_run(stepper, x, times[done - 1], dt, min(len(times) - done, LONGEST_SAMPLE_RUN))
+                n = min(len(times) - done, states.shape[1])
+                cut = done  # the marks (their states unchanged) go in between, the run on through them
+                while pending and pending[-1][0] < times[done + n - 1]:
+                    k = bisect.bisect_left(times, pending[-1][0], cut, done + n)
+                    self._extend(times[cut:k], states[:, cut - done : k - done], phase)
+                    self.sample(*pending.pop(), phase)
+                    cut = k
+                self._extend(times[cut : done + n], states[:, cut - done : n], phase)
+                x = states[:, n - 1]
                 done += n
         marked_before(math.inf)
+
+    def _sample_run(self, stepper: PhaseStepper, x: np.ndarray, t0: float, dt: float, n: int) -> np.ndarray:
+        """States (9, m) at t0 + k dt, k = 1..m, from (t0, x) in one integrator call, for n samples wanted.
+
+        m is the shortest of :data:`_RUN_SIZES` with n samples or more if that is
+        at most :data:`SAMPLE_OVERRUN` past n (the samples past the n-th, past
+        the segment's end maybe, cost a few steps, a second call a restart), else
+        the longest with at most n; also that if the longer run fails (past the
+        segment's end the phase may not hold).
+        """
+        shorter = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, n) - 1]
+        longer = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, n)]
+        if longer > shorter and longer - n <= SAMPLE_OVERRUN * n:
+            try:
+                return stepper.samples(x, self.p, t0, dt, longer)
+            except SimulationError:
+                pass
+        return stepper.samples(x, self.p, t0, dt, shorter)
+
+    def _extend(self, times: list[float], states: np.ndarray, phase: Phase) -> None:
+        """Append the samples at ``times`` (s), states (9, len(times))."""
+        self.times.extend(times)
+        self.states.extend(states.T)
+        self.phases.extend([int(phase)] * len(times))
 
     def sample(self, t: float, x: np.ndarray, phase: Phase) -> None:
         self.times.append(t)
