@@ -16,8 +16,10 @@ puts their next crossing at (integration past an event is wasted, and costly
 where a phase turns stiff past it: CONTACT once the slip has died, IDAS through
 the ball's stop), at most :data:`LONGEST_CHUNK` steps; with no crossing in
 sight it is as long as the last segment of the same phase took (one step at
-first), then twice as long each call. Every guard is checked on every
-interval between check points:
+first), then twice as long each call. A crossing predicted within a share
+(:data:`PROBE_SHARE`) of the next check interval (a lift-off microseconds
+after a slip) is looked for on that span alone first. Every guard is checked
+on every interval between check points:
 
 * a guard that was positive and is not any more has crossed: the crossing is
   bracketed;
@@ -105,6 +107,9 @@ CHECKS_PER_STEP = 8
 #: A chunk ends at the first check point past this many times the predicted time of
 #: the next crossing (:func:`_predicted_crossing`).
 CHUNK_MARGIN = 1.5
+#: A crossing predicted (times :data:`CHUNK_MARGIN`) within this share of the next check
+#: interval is looked for by :meth:`_Run._probe` first, on that span alone.
+PROBE_SHARE = 0.5
 #: Output samples in one integrator call at most.
 LONGEST_SAMPLE_RUN = 512
 #: A run of output samples may go this share past the last sample it is for (up to the
@@ -686,6 +691,12 @@ class _Run:
             if room > 0:
                 # a passive guard's crossing (an apex) is passed through: it does not end a chunk
                 due = CHUNK_MARGIN * _predicted_crossing(g, r, previous, disarmed | passive, spacing)
+                if due <= PROBE_SHARE:
+                    hit = self._probe(stepper, (t, x, g, r), due * spacing, disarmed, done, checks, passive)
+                    if hit is not None:
+                        t_event, x_event, j, _ = hit
+                        self._intervals[phase] = len(checks[0])
+                        return t_event, x_event, j, disarmed, checks, marks
                 # to the first check point past the predicted time if there is one, else as grown
                 count = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, due)] if due < room else math.inf
                 if count > room:
@@ -724,6 +735,22 @@ class _Run:
                 progress(min(t / t_end, 1.0))
             n = 2 * n
         return t, x, None, disarmed, checks, marks
+
+    def _probe(
+        self, stepper: PhaseStepper, start: tuple, span: float, disarmed: set[int], done: int, steps: tuple, passive: frozenset[int]
+    ) -> tuple[float, np.ndarray, int, int] | None:
+        """The first event in (t, t + span] of ``start`` (t, x, guard values, guard rates), or None.
+
+        ``span`` (s) is a share of the check interval (:data:`PROBE_SHARE`) where
+        a guard's crossing is predicted close ahead (a lift-off right after a
+        slip): integrated on its own and scanned as a check interval, it spares
+        the integration to the next check point. A passive guard's event found
+        there counts as none (it is passed through in the chunk).
+        """
+        t, x, g, r = start
+        x1, g1, r1 = stepper.advance(x, self.p, t, span)
+        hit = self._scan(stepper, t, x, [t + span], x1[:, None], (g, r), (g1[:, None], r1[:, None]), disarmed, done, steps)
+        return None if hit is None or hit[2] in passive else hit
 
     def _scan_through(
         self, stepper: PhaseStepper, start: tuple, chunk: tuple, disarmed: set[int], done: int, steps: tuple, marks: list
