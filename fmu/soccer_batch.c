@@ -3,7 +3,7 @@
  * Included at the end of the translation unit that soccer_casadi/batch/codegen.py
  * generates for one model, so gcc inlines the model into the loop; that unit
  * provides the generated Runge-Kutta steps and dispatch (sc_advance, sc_guards,
- * sc_jet, sc_kinks, sc_rhs, sc_reset, sc_lanes_adv, and the launch map sc_launch), the tables sc_dense, sc_n_kinks and
+ * sc_jet, sc_kinks, sc_widths, sc_rhs, sc_reset, sc_lanes_adv, and the launch map sc_launch), the tables sc_dense, sc_n_kinks and
  * sc_laned, SC_NP, SC_MAX_KINKS, SC_SZ_W and SC_LANES, and includes soccer_automaton.h (phase and kind codes,
  * guards per phase), and includes the shared event engine soccer_events.c just
  * before this file, which finds the guard crossings (soccer_events.h).
@@ -22,6 +22,8 @@
  *   at the step's ends and at the start of the step before; linear in a phase's first
  *   step, and then refined once on the cut step) and taken again; that kink is not
  *   looked at for the cut step and the one after it, which starts next to it (codegen.py);
+ *   a kink of some width w (a smooth transition, the crisis's softplus) is crossed in
+ *   steps no longer than its kink function takes to change by SC_NEAR_WIDTHS w;
  * - a step reaches at most SC_GUARD_REACH times the linear prediction
  *   g / -dg/dt of an armed, falling guard's crossing. A guard that is concave
  *   on its way down (a falling ball's height) crosses before that prediction,
@@ -69,6 +71,11 @@
 #define SC_GUARD_REACH 1.5
 /* a kink this close to a step's start or end (as a fraction of it) does not cut the step */
 #define SC_KINK_MARGIN 1e-3
+/* a kink of width w > 0 (codegen.kink_widths) is a transition: the steps that end at it,
+   and the SC_NEAR_STEPS after it, are no longer than the time its kink function takes to
+   change by SC_NEAR_WIDTHS w */
+#define SC_NEAR_WIDTHS 3.0
+#define SC_NEAR_STEPS 2
 /* a kick whose steps are this many times in a row no longer than the event time tolerance
    makes no progress (a guard approached by ever shorter guard-reach steps) */
 #define SC_MAX_SHORT_STEPS 64
@@ -77,8 +84,8 @@
 #if SA_MAX_GUARDS > 32
 #error "the disarmed guards are a 32-bit mask: at most 32 guards per phase"
 #endif
-#if SC_MAX_KINKS > 32
-#error "the kinks not looked at are a 32-bit mask: at most 32 kink values per phase"
+#if SC_MAX_KINKS > 64
+#error "the kinks not looked at are a 64-bit mask: at most 64 kink values per phase"
 #endif
 
 enum { SC_OK = 0, SC_RUNAWAY = 1, SC_NOT_FINITE = 2, SC_BAD_RESET = 3, SC_STALLED = 4 };
@@ -359,13 +366,17 @@ typedef struct {
   double g0[SA_MAX_GUARDS], r0[SA_MAX_GUARDS];
   double c0[SC_MAX_KINKS]; /* kink functions at the step start */
   double c_prev[SC_MAX_KINKS], h_prev; /* ... at the start of the step before it, and its length (s) */
+  double widths[SC_MAX_KINKS]; /* of the phase's kinks (codegen.kink_widths; 0: a sharp kink) */
   double f0[SC_NX];        /* the right-hand side at the step start */
   double h_cut;            /* > 0: the next step is cut to this length (s) at a kink */
   double refine_h, refine_b; /* the step a first cut came from: its length (s), the kink's value at its end */
   int refine;              /* > 0: the next step is a first cut at kink refine - 1 */
+  double near_h;           /* the step near a kink of some width (s) */
+  int near_pending, near_left; /* a cut at such a kink is planned; steps of near_h left after it */
   int phase, grid_index, n_events, fresh, done, cur, have[2], kink_hold, n_short, have_prev;
   long n_steps;
-  unsigned disarmed, kink_off; /* kink_off: kinks not looked at for kink_hold more steps */
+  unsigned disarmed;
+  unsigned long long kink_off; /* kink values not looked at for kink_hold more steps */
   sc_jetv jets[2]; /* jets[cur] belongs to the step start */
   double w[SC_SZ_W];
 } sc_kick;
@@ -396,10 +407,11 @@ static void sc_load(sc_kick* k, const sc_args* a, long i) {
   k->have[0] = k->have[1] = 0;
   k->disarmed = 0u;
   k->h_cut = 0.0;
-  k->kink_off = 0u;
+  k->kink_off = 0ull;
   k->kink_hold = 0;
   k->refine = 0;
   k->have_prev = 0;
+  k->near_pending = k->near_left = 0;
   sc_sample(&k->o, a->n_grid, 0, k->x, k->phase);
 }
 
@@ -443,12 +455,17 @@ static int sc_plan(sc_kick* k) {
     k->have[k->cur] = 0;
     sc_guards(phase, k->t, k->x, k->p, k->g0, k->r0, k->w);
     sc_rhs(phase, k->t, k->x, k->p, k->f0, k->w);
-    if (sc_n_kinks[phase]) sc_kinks(phase, k->t, k->x, k->p, k->c0, k->w);
+    if (sc_n_kinks[phase]) {
+      sc_kinks(phase, k->t, k->x, k->p, k->c0, k->w);
+      memset(k->widths, 0, sizeof(k->widths));
+      sc_widths(phase, k->t, k->x, k->p, k->widths, k->w);
+    }
     k->h_cut = 0.0;
-    k->kink_off = 0u;
+    k->kink_off = 0ull;
     k->kink_hold = 0;
     k->refine = 0;
     k->have_prev = 0;
+    k->near_pending = k->near_left = 0;
     int now = se_immediate(ng, k->g0, k->r0, k->disarmed, sa_passive_mask[phase]);
     if (now >= 0) {
       memcpy(k->xe, k->x, sizeof(k->x));
@@ -529,7 +546,7 @@ static double sc_kink_cut(const sc_kick* k, const double* c1, double h, int* whi
   for (int j = 0; j < n_sharp + n_turns; ++j) {
     int i = j < n_sharp ? j : n_sharp + 2 * (j - n_sharp), on_parabola = 0;
     double a = k->c0[i], b = c1[i];
-    if ((k->kink_off >> i) & 1u) continue;
+    if ((k->kink_off >> i) & 1ull) continue;
     if (j < n_sharp ? (a < 0.0) == (b < 0.0) : !sc_turn_matters(a, b, k->c0[i + 1], h)) continue;
     double s = j < n_sharp ? sc_kink_zero(k->c_prev[i], a, b, k->h_prev, h, k->have_prev, &on_parabola) : a / (a - b);
     if (s > SC_KINK_MARGIN && s < 1.0 - SC_KINK_MARGIN && (cut == 0.0 || s * h < cut)) {
@@ -559,9 +576,16 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   } else if (sc_n_kinks[phase]) {
     int j = 0, refined = 0;
     double cut = sc_kink_cut(k, c1, h, &j, &refined);
+    double width = j < sc_n_kinks[phase] - 2 * sc_n_turns[phase] ? k->widths[j] : 0.0;
+    if (cut > 0.0 && width > 0.0) { /* a transition: stop short of it, then cross it in short steps */
+      double near = SC_NEAR_WIDTHS * width * h / fabs(c1[j] - k->c0[j]);
+      if (cut > 1.5 * near) { k->h_cut = cut - near; return; }
+      k->near_h = near;
+      k->near_pending = 1;
+    }
     if (cut > 0.0) { /* taken again, shorter: this step is dropped */
       k->h_cut = cut;
-      k->kink_off = 1u << j;
+      k->kink_off = 1ull << j;
       k->kink_hold = 2;
       k->refine = refined ? 0 : j + 1;
       k->refine_h = h;
@@ -605,7 +629,10 @@ static void sc_complete(sc_kick* k, const double* x1, const double* g1, const do
   k->have_prev = 1;
   memcpy(k->f0, f1, sizeof(k->f0));
   k->h_cut = 0.0;
-  if (k->kink_hold > 0 && --k->kink_hold == 0) k->kink_off = 0u;
+  if (k->near_pending) { k->near_pending = 0; k->near_left = SC_NEAR_STEPS; } /* this step ended at it */
+  else if (k->near_left > 0) --k->near_left;
+  if (k->near_left > 0) k->h_cut = k->near_h;
+  if (k->kink_hold > 0 && --k->kink_hold == 0) k->kink_off = 0ull;
   k->cur = 1 - k->cur;
   if (k->a->dt > 0.0 && fabs(k->t - k->next_grid) <= 1e-12 * fmax(1.0, k->t)) {
     sc_sample(&k->o, k->a->n_grid, k->grid_index, k->x, phase);

@@ -14,6 +14,8 @@ turned into C by :class:`casadi.CodeGenerator`:
     The right-hand side at a state (the first stage after an event).
 ``sc_knk_<k>(t, x, p) -> c``
     The kink functions and norm turns at a state (:func:`step_kinks`).
+``sc_wid_<k>(t, x, p) -> w``
+    The widths of the kinks (:func:`kink_widths`; they depend on the parameters only).
 ``sc_grd_<k>(t, x, p) -> (g, r)``
     Guard values and rates at a state.
 ``sc_rst_<k>_<j>(t, x, p) -> (x_plus, next_phase)``
@@ -54,7 +56,9 @@ more at its zero (the local error of a step with a kink at a distance delta from
 of order delta^3 to delta^4). A regularised norm sqrt(a) (the air-relative speed) is
 not smooth where it vanishes; where its least value in a step is so small that its
 singularity lies within the step, the step is cut at that turn in the same way
-(:func:`norm_turns`).
+(:func:`norm_turns`). A kink smoothed over a width (the drag crisis's softplus:
+:func:`kink_widths`) is a transition, not a kink, at a step's scale: the steps that
+end at it and the two after it are only as long as it takes to cross 3 widths.
 """
 
 from __future__ import annotations
@@ -117,8 +121,12 @@ def kink_functions(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
     if pm.phase not in KINK_PHASES:
         return ca.SX(0, 1)
     rhs = ca.Function("rhs", [t, x, p], [pm.rhs(t, x, p)])
-    nodes = rhs.instructions_sx()
-    moving = ca.vertcat(t, x)
+    kinks = _kinks_of(rhs, rhs.instructions_sx(), ca.vertcat(t, x))
+    return ca.densify(ca.vertcat(*kinks)) if kinks else ca.SX(0, 1)
+
+
+def _kinks_of(rhs: ca.Function, nodes: list[ca.SX], moving: ca.SX) -> list[ca.SX]:
+    """The kink functions of a right-hand side Function and its instructions' values (:func:`kink_functions`)."""
     kinks = []
     for k in range(rhs.n_instructions()):
         op = rhs.instruction_id(k)
@@ -128,7 +136,7 @@ def kink_functions(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
                 kink = node.dep(0) - node.dep(1) if op in _KINKED_BINARY else node.dep(0)
                 if not any(ca.is_equal(kink, other, 2) for other in kinks):  # max(a, 0) and abs(a): one kink
                     kinks.append(kink)
-    return ca.densify(ca.vertcat(*kinks)) if kinks else ca.SX(0, 1)
+    return kinks
 
 
 def norm_turns(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
@@ -160,6 +168,61 @@ def norm_turns(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
     return ca.densify(ca.vertcat(*pairs)) if pairs else ca.SX(0, 1)
 
 
+def _with_replaced(function: ca.Function, replaced: int, z: ca.SX, inputs: list[ca.SX]) -> list[ca.SX]:
+    """Every instruction's value of an SX ``function`` rebuilt on ``inputs`` with the value of
+    instruction ``replaced`` taken to be ``z`` (by instruction; outputs are not kept)."""
+    work: dict[int, ca.SX] = {}
+    values = []
+    for k in range(function.n_instructions()):
+        op = function.instruction_id(k)
+        inputs_k, outputs_k = function.instruction_input(k), function.instruction_output(k)
+        value = ca.SX(0)
+        if op == ca.OP_INPUT:
+            value = inputs[inputs_k[0]].nz[inputs_k[1]]
+        elif op == ca.OP_CONST:
+            value = ca.SX(function.instruction_constant(k))
+        elif op != ca.OP_OUTPUT:
+            operands = [work[i] for i in inputs_k]
+            value = ca.SX.binary(op, *operands) if len(operands) == 2 else ca.SX.unary(op, operands[0])
+        if k == replaced:
+            value = z
+        if op != ca.OP_OUTPUT:
+            work[outputs_k[0]] = value
+        values.append(value)
+    return values
+
+
+def kink_widths(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
+    """The width of each kink of :func:`kink_functions` (same order, symbolic; 0 for a sharp one).
+
+    A kink a smoothed by an exponential of |a| (the crisis's softplus max(a, 0) + w ln(1 +
+    exp(-|a| / w))) is not a kink at a step's scale but a transition over |a| of a few w: its
+    width is 1 / |d e / d|a|| of the exponent e, the widest if several; a cut step does not
+    make the transition smooth, and the kernel takes short steps through it.
+    """
+    if pm.phase not in KINK_PHASES:
+        return ca.SX(0, 1)
+    rhs = ca.Function("rhs", [t, x, p], [pm.rhs(t, x, p)])
+    nodes = rhs.instructions_sx()
+    moving = ca.vertcat(t, x)
+    kinks = _kinks_of(rhs, nodes, moving)
+    z = ca.SX.sym("z")
+    widths = []
+    for j in range(len(kinks)):
+        width = ca.SX(0)
+        for k in range(rhs.n_instructions()):
+            if rhs.instruction_id(k) != ca.OP_FABS or not ca.is_equal(nodes[k].dep(0), kinks[j], 2):
+                continue
+            values = _with_replaced(rhs, k, z, [t, x, p])
+            for m in range(k + 1, rhs.n_instructions()):
+                if rhs.instruction_id(m) == ca.OP_EXP:
+                    slope = ca.jacobian(values[m].dep(0), z)
+                    if not slope.is_zero() and not ca.depends_on(slope, ca.vertcat(moving, z)):
+                        width = ca.fmax(width, 1 / ca.fabs(slope))
+        widths.append(width)
+    return ca.densify(ca.vertcat(*widths)) if widths else ca.SX(0, 1)
+
+
 def step_kinks(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
     """The kink functions (:func:`kink_functions`) then the pairs of :func:`norm_turns`: what a step is cut at."""
     return ca.vertcat(kink_functions(pm, t, x, p), norm_turns(pm, t, x, p))
@@ -170,12 +233,12 @@ def step_kinks(pm: PhaseModel, t: ca.SX, x: ca.SX, p: ca.SX) -> ca.SX:
 FUNCTION_OPTIONS = {"cse": True}
 
 
-#: Index of the first reset in :func:`phase_functions`' list (advance, guards, jet, kinks, rhs, then resets).
-RESETS_FROM = 5
+#: Index of the first reset in :func:`phase_functions`' list (advance, guards, jet, kinks, rhs, widths, then resets).
+RESETS_FROM = 6
 
 
 def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> list[ca.Function]:
-    """The advance, guard, jet, kink, rhs and reset Functions of one phase (names as in the module docstring)."""
+    """The advance, guard, jet, kink, rhs, width and reset Functions of one phase (names as in the module docstring)."""
     t = ca.SX.sym("t")
     h = ca.SX.sym("h")
     x = ca.SX.sym("x", NX)
@@ -200,6 +263,7 @@ def phase_functions(model: HybridModel, pm: PhaseModel, tableau: Tableau) -> lis
         ca.Function(f"sc_jet_{k}", [t, x, p], jet_outputs(pm, t, x, p), FUNCTION_OPTIONS),
         ca.Function(f"sc_knk_{k}", [t, x, p], [kinks], FUNCTION_OPTIONS),
         ca.Function(f"sc_rhs_{k}", [t, x, p], [ca.densify(pm.rhs(t, x, p))], FUNCTION_OPTIONS),
+        ca.Function(f"sc_wid_{k}", [t, x, p], [kink_widths(pm, t, x, p)], FUNCTION_OPTIONS),
     ]
     for j, guard in enumerate(pm.guards):
         x_plus, code = guard.reset(t, x, p)
@@ -372,6 +436,10 @@ def _dispatch(model: HybridModel, functions: dict[Phase, list[ca.Function]]) -> 
            "  const double* arg[3] = {&t, x, p};",
            "  double* res[1] = {c};",
            "  switch (phase) {"]
+    wid = ["static void sc_widths(int phase, double t, const double* x, const double* p, double* c, double* w) {",
+           "  const double* arg[3] = {&t, x, p};",
+           "  double* res[1] = {c};",
+           "  switch (phase) {"]
     grd = ["static void sc_guards(int phase, double t, const double* x, const double* p,",
            "                      double* g, double* r, double* w) {",
            "  const double* arg[3] = {&t, x, p};",
@@ -396,15 +464,18 @@ def _dispatch(model: HybridModel, functions: dict[Phase, list[ca.Function]]) -> 
         rhs.append(f"    case {k}: sc_rhs_{k}(arg, res, 0, w, 0); break;")
         if n_kinks[phase]:
             knk.append(f"    case {k}: sc_knk_{k}(arg, res, 0, w, 0); break;")
+        if phase_set[5].nnz_out(0):
+            wid.append(f"    case {k}: sc_wid_{k}(arg, res, 0, w, 0); break;")
         for j in range(len(phase_set) - RESETS_FROM):
             rst.append(f"    case {k * width + j}: sc_rst_{k}_{j}(arg, res, 0, w, 0); break;")
     adv += ["    default: break;", "  }", "}"]
     grd += ["    default: break;", "  }", "}"]
     jet += ["    default: break;", "  }", "}"]
     knk += ["    default: break;", "  }", "}"]
+    wid += ["    default: break;", "  }", "}"]
     rhs += ["    default: break;", "  }", "}"]
     rst += ["    default: return -2;", "  }", "  return (int) lround(code);", "}"]
-    return "\n".join(lines + adv + grd + jet + knk + rhs + rst) + "\n"
+    return "\n".join(lines + adv + grd + jet + knk + wid + rhs + rst) + "\n"
 
 
 #: Names of the generated files of a kernel: the translation unit and the automaton header it includes.

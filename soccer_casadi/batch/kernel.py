@@ -231,22 +231,25 @@ class BatchResult:
 #: (landing and apex, worst of 12 kicks, seed 6 unless said; bench/results/batch.md), with
 #: the steps cut at the kinks of tables and of max/min/abs (codegen.kink_functions), where the
 #: parabola through the kink's values at the step's ends and at the start of the step before
-#: puts its zero (after an event: the linear estimate, the cut step refined once), and at the turns of the
-#: right-hand side's norms where their singularity comes within a step (codegen.norm_turns:
-#: -K |v_rel| v_rel at the apex of a vertical bounce, the drop test's 25 bounces now rest
-#: 4e-7 s from simulate() at 0.4 s; 3.6e-4 s at 0.2 s without the turn cut). Quadratic drag
-#: without lift 0.4 s: 0.02 mm and 5e-7 s; the C_L(S) table 0.2 s: 0.007 mm and 4e-7 s (1.4e-6 s
-#: with the linear estimate alone; 0.3 s: 0.06 mm and 2.7e-6 s to touchdown, but the conformance suite's gust kick then rests 4.1 mm
-#: off after bouncing with the spin the grass gave it; 0.2 s: 0.18 mm); the power-law lift at
-#: 0.2 s 0.005 mm and 6e-7 s; the per-axis ``paper`` law at 0.4 s 0.006 mm; the drag crisis at
-#: 0.1 s 0.09 mm and 6.7e-6 s (0.15 s: 1.3e-5 s; the width 0.002 of its softplus blend, not a
-#: kink at these steps: with a width of 1e-7 the error is 2e-8 s at 0.1 s and 9.6e-7 s at 0.2 s);
-#: the C_d(Re) table with the C_L(S) table at 0.1 s (0.2 s: 0.004 mm and 1.4e-7 s on these 12
-#: kicks, but 1.1e-5 s at an apex of tests/test_batch_exact.py's, with or without the refined
-#: cut: near the least speed a kink Re - Re_i can cross zero twice within a step); a
-#: wind time table at 0.4 s 0.03 mm and 1.3e-6 s (8 kicks); the log wind profile at 0.05 s
+#: puts its zero (after an event: the linear estimate, the cut step refined once), at the
+#: turns of the right-hand side's norms where their singularity comes within a step
+#: (codegen.norm_turns: -K |v_rel| v_rel at the apex of a vertical bounce; the drop test's 25
+#: bounces rest 4e-7 s from simulate() at 0.4 s, 3.6e-4 s at 0.2 s without the turn cut), and
+#: a kink of some width (codegen.kink_widths: the drag crisis's softplus blend, 0.002 wide)
+#: crossed in steps of 3 widths (SC_NEAR_WIDTHS, fmu/soccer_batch.c).
+#: Quadratic drag without lift 0.4 s: 0.02 mm and 5e-7 s. The C_L(S) table 0.2 s: 0.007 mm
+#: and 4e-7 s (1.4e-6 s with the linear estimate alone); 0.3 s: 0.06 mm and 2.7e-6 s to
+#: touchdown, but the conformance suite's gust kick then rests 4.1 mm off after bouncing
+#: with the spin the grass gave it (0.2 s: 0.18 mm), and an apex of tests/test_batch_exact.py
+#: (a spin nearly along the flight, |w x v| small) is 1.9e-5 s off. The power-law lift at
+#: 0.2 s 0.005 mm and 6e-7 s; the per-axis ``paper`` law at 0.4 s 0.006 mm. The drag crisis
+#: at 0.15 s 0.02 mm and 8.7e-7 s (seeds 6 and 7; 0.2 s: 0.13 mm and 7.1e-6 s); without the
+#: short steps through its blend 0.1 s gave 0.09 mm and 6.7e-6 s and 0.15 s 1.3e-5 s. The
+#: C_d(Re) table with the C_L(S) table at 0.1 s (0.2 s: 1.4e-7 s on these 12 kicks, but
+#: 1.1e-5 s at an apex of tests/test_batch_exact.py's, in the table's steep crisis segments);
+#: a wind time table at 0.4 s 0.03 mm and 1.3e-6 s (8 kicks); the log wind profile at 0.05 s
 #: 0.13 mm and 2e-6 s (0.1 s: 1.5e-5 s; 8 kicks).
-DRAG_FLIGHT_STEP = {"quadratic": 0.4, "paper": 0.4, "crisis": 0.1, "table": 0.1}
+DRAG_FLIGHT_STEP = {"quadratic": 0.4, "paper": 0.4, "crisis": 0.15, "table": 0.1}
 LIFT_FLIGHT_STEP = {"none": 0.4, "power": 0.2, "table": 0.2}
 WIND_FLIGHT_STEP = {"constant": 0.4, "table": 0.4, "log": 0.05}
 
