@@ -24,7 +24,9 @@ ratios are the numbers to compare. Run::
 ``--against FILE`` also times an earlier ``simulator.py`` (say
 ``git show 77f23e7:soccer_casadi/simulation/simulator.py > /tmp/before.py``)
 on the grass kick, alternating call by call with the current one, so a loaded
-machine slows both alike.
+machine slows both alike. ``--against-explicit STICK`` builds the earlier
+simulator's models with that ``EXPLICIT_PHASES`` of ``model/hybrid.py`` (the
+phases its integrators got as ODEs at that commit), comma-separated.
 
 ``BENCH_CLOCK=wall`` times wall-clock instead of the CPU time of this thread.
 """
@@ -43,6 +45,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from soccer_casadi.model import hybrid
+from soccer_casadi.model.components import Phase
 from soccer_casadi.model.config import load_ground
 from soccer_casadi.model.params import Air, Ball, Ground, Kick, Scenario, Settings
 from soccer_casadi.model.physics.kick import launch_velocity_of
@@ -133,6 +137,22 @@ def load_simulator(path: str):
     return module
 
 
+def built_with(explicit: frozenset, run):
+    """``run`` whose first call (the one that builds its models) sees ``hybrid.EXPLICIT_PHASES = explicit``."""
+    built = [False]
+
+    def call():
+        if built[0]:
+            return run()
+        saved, hybrid.EXPLICIT_PHASES = hybrid.EXPLICIT_PHASES, explicit
+        try:
+            return run()
+        finally:
+            hybrid.EXPLICIT_PHASES, built[0] = saved, True
+
+    return call
+
+
 def alternating(runs: dict, repeats: int) -> dict:
     """Median time (s) of each run in ``runs`` (name -> callable), called in turn ``repeats`` times after a warm-up."""
     for run in runs.values():
@@ -150,6 +170,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=21)
     parser.add_argument("--against", metavar="FILE", help="an earlier simulator.py to time on the grass kick, alternately")
+    parser.add_argument(
+        "--against-explicit", metavar="PHASES", help="EXPLICIT_PHASES for the --against simulator's models, e.g. STICK"
+    )
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
@@ -157,6 +180,10 @@ def main() -> None:
         against = load_simulator(args.against) if args.against else None
     except (OSError, ImportError, SyntaxError) as failure:
         parser.error(f"cannot load --against {args.against}: {failure}")
+    try:
+        explicit = None if args.against_explicit is None else frozenset(Phase[name] for name in args.against_explicit.split(",") if name)
+    except KeyError as unknown:
+        parser.error(f"--against-explicit: no phase {unknown}")
     clock = "wall" if CLOCK is time.perf_counter else "thread CPU"
     print(f"clock: {clock}; median of {args.repeats}; load average {os.getloadavg()[0]:.2f} (2 cores)")
     t_dop, landing_dop = median_time(lambda: scipy_flight("DOP853"), args.repeats)
@@ -181,8 +208,13 @@ def main() -> None:
         print(f"{name:52s} {seconds * 1e3:10.2f} {seconds / t_dop:9.2f} {seconds / t_rk45:7.2f} {events!s:>7s} {calls!s:>13s}")
     print(f"touchdown: simulate() {landing:.12f} s, DOP853 {landing_dop:.12f} s, RK45 {landing_rk45:.12f} s")
     if against is not None:
+        then_run = lambda: against.simulate(GRASS)  # noqa: E731
         medians = alternating(
-            {"now": lambda: simulator.simulate(GRASS), "against": lambda: against.simulate(GRASS), "rk45": lambda: scipy_flight("RK45")},
+            {
+                "now": lambda: simulator.simulate(GRASS),
+                "against": then_run if explicit is None else built_with(explicit, then_run),
+                "rk45": lambda: scipy_flight("RK45"),
+            },
             args.repeats,
         )
         now, then, rk45 = medians["now"], medians["against"], medians["rk45"]
