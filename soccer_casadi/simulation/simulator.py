@@ -113,8 +113,9 @@ PROBE_SHARE = 0.5
 #: Output samples in one integrator call at most.
 LONGEST_SAMPLE_RUN = 512
 #: A run of output samples may go this share past the last sample it is for (up to the
-#: next of :data:`_RUN_SIZES`) rather than take a second call: past the end of a rolling
-#: ball's phase, in its stiff stop, far more would cost more than the call saved.
+#: next of :data:`_RUN_SIZES`) rather than take a second call, outside the
+#: :data:`NEWTON_PHASES`: past a rolling ball's rest, in its regularised stop, CVODES
+#: took 1.4 s of CPU for 0.7 s of a run (a grass kick at 17 m/s, 25 deg).
 SAMPLE_OVERRUN = 0.25
 #: Samples per call of the mapped output Functions (accelerations and forces).
 _OUTPUT_BLOCK = 256
@@ -1117,14 +1118,16 @@ class _Run:
         """States (9, m) at t0 + k dt, k = 1..m, from (t0, x) in one integrator call, for n samples wanted.
 
         m is the shortest of :data:`_RUN_SIZES` with n samples or more if that is
-        at most :data:`SAMPLE_OVERRUN` past n (the samples past the n-th, past
-        the segment's end maybe, cost a few steps, a second call a restart), else
-        the longest with at most n; also that if the longer run fails (past the
-        segment's end the phase may not hold).
+        at most :data:`SAMPLE_OVERRUN` past n and the phase is not one of the stiff
+        :data:`NEWTON_PHASES` (the samples past the n-th, past the segment's end
+        maybe, cost a few steps, a second call a restart), else the longest with
+        at most n; also that if the longer run fails (past the segment's end the
+        phase may not hold).
         """
         shorter = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, n) - 1]
         longer = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, n)]
-        if longer > shorter and longer - n <= SAMPLE_OVERRUN * n:
+        stiff = stepper.phase_model.phase in NEWTON_PHASES
+        if longer > shorter and longer - n <= SAMPLE_OVERRUN * n and not stiff:
             try:
                 return stepper.samples(x, self.p, t0, dt, longer)
             except SimulationError:
