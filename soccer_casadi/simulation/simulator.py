@@ -1,7 +1,7 @@
 """Integrate the hybrid model with CasADi's integrators and exact event location.
 
 Each phase is integrated with CasADi's ``cvodes`` (Adams; functional iteration
-except in the stiff :data:`NEWTON_PHASES`) or, for a phase left a DAE
+in the non-stiff :data:`FUNCTIONAL_PHASES`, Newton in the others) or, for a phase left a DAE
 (:data:`~soccer_casadi.model.hybrid.EXPLICIT_PHASES`), ``idas``, in steps of its ``max_step``
 (:data:`~soccer_casadi.model.hybrid.FLIGHT_MAX_STEP`,
 :data:`~soccer_casadi.model.hybrid.ROLL_MAX_STEP`, a
@@ -113,18 +113,20 @@ PROBE_SHARE = 0.5
 #: Output samples in one integrator call at most.
 LONGEST_SAMPLE_RUN = 512
 #: A run of output samples may go this share past the last sample it is for (up to the
-#: next of :data:`_RUN_SIZES`) rather than take a second call, outside the
-#: :data:`NEWTON_PHASES`: past a rolling ball's rest, in its regularised stop, CVODES
-#: took 1.4 s of CPU for 0.7 s of a run (a grass kick at 17 m/s, 25 deg).
+#: next of :data:`_RUN_SIZES`) rather than take a second call, in the non-stiff
+#: :data:`FUNCTIONAL_PHASES` only: past a rolling ball's rest, in its regularised stop,
+#: CVODES took 1.4 s of CPU for 0.7 s of a run (a grass kick at 17 m/s, 25 deg).
 SAMPLE_OVERRUN = 0.25
 #: Samples per call of the mapped output Functions (accelerations and forces).
 _OUTPUT_BLOCK = 256
 #: Simulators :func:`simulate` keeps (the most recently used ones).
 _SIMULATOR_CACHE_SIZE = 8
-#: Phases whose CVODES solves its corrector by Newton iteration: CONTACT's friction
-#: regularisation and ROLL's regularised stop are stiff. The others take functional
-#: iteration (no Jacobian, no linear solve: 25 % cheaper a call in FLIGHT and STICK).
-NEWTON_PHASES = frozenset({Phase.CONTACT, Phase.ROLL})
+#: Phases whose CVODES solves its corrector by functional iteration (no Jacobian, no
+#: linear solve: 25 % cheaper a call in FLIGHT and STICK). The others keep Newton:
+#: CONTACT's friction regularisation and ROLL's regularised stop are stiff, and in KICK
+#: the constant and the half-sine foot launched 1.2e-9 apart (relative) with it, 8.8e-10
+#: with Newton.
+FUNCTIONAL_PHASES = frozenset({Phase.FLIGHT, Phase.STICK})
 #: Spans (s) up to this long (the Newton iterates of a root search, ~1e-11 s) are
 #: integrated in one first step of the whole span (CVODES ``step0``, no initial
 #: step estimate) with functional iteration: a third of a restart's cost. The error
@@ -227,7 +229,7 @@ class _Integrators:
             # against 1.22 ms a grass bounce) but broke the beta -> -beta mirror of the
             # event times to 1.7e-7 s, where Adams keeps 3e-8 s.
             opts["linear_multistep_method"] = "adams"
-            if pm.phase not in NEWTON_PHASES:
+            if pm.phase in FUNCTIONAL_PHASES:
                 opts["nonlinear_solver_iteration"] = "functional"
         opts.update(options)
         self._options = opts
@@ -1118,16 +1120,16 @@ class _Run:
         """States (9, m) at t0 + k dt, k = 1..m, from (t0, x) in one integrator call, for n samples wanted.
 
         m is the shortest of :data:`_RUN_SIZES` with n samples or more if that is
-        at most :data:`SAMPLE_OVERRUN` past n and the phase is not one of the stiff
-        :data:`NEWTON_PHASES` (the samples past the n-th, past the segment's end
+        at most :data:`SAMPLE_OVERRUN` past n and the phase is one of the
+        non-stiff :data:`FUNCTIONAL_PHASES` (the samples past the n-th, past the segment's end
         maybe, cost a few steps, a second call a restart), else the longest with
         at most n; also that if the longer run fails (past the segment's end the
         phase may not hold).
         """
         shorter = _RUN_SIZES[bisect.bisect_right(_RUN_SIZES, n) - 1]
         longer = _RUN_SIZES[bisect.bisect_left(_RUN_SIZES, n)]
-        stiff = stepper.phase_model.phase in NEWTON_PHASES
-        if longer > shorter and longer - n <= SAMPLE_OVERRUN * n and not stiff:
+        smooth = stepper.phase_model.phase in FUNCTIONAL_PHASES
+        if longer > shorter and longer - n <= SAMPLE_OVERRUN * n and smooth:
             try:
                 return stepper.samples(x, self.p, t0, dt, longer)
             except SimulationError:
