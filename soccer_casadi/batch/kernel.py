@@ -53,6 +53,7 @@ import numpy as np
 
 from soccer_casadi.batch.build import compiled_library, load_library
 from soccer_casadi.batch.codegen import generate_source
+from soccer_casadi.model.casadi_lock import BUILD_LOCK
 from soccer_casadi.model.automaton import CORE_KINDS
 from soccer_casadi.model.components import STOP, ParameterSpec, Phase
 from soccer_casadi.model.hybrid import NX, HybridModel
@@ -267,7 +268,8 @@ def model_of(scenario: Scenario) -> HybridModel:
 
 def kernel_source(scenario: Scenario, method: str, lanes: bool = True) -> dict[str, str]:
     """The generated C files of the kernel of ``scenario``'s model integrated by ``method`` (with lane steps or not)."""
-    return generate_source(model_of(scenario), METHODS[method], lanes)
+    with BUILD_LOCK:
+        return generate_source(model_of(scenario), METHODS[method], lanes)
 
 
 @lru_cache(maxsize=32)
