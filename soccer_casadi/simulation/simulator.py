@@ -1,7 +1,8 @@
 """Integrate the hybrid model with CasADi's integrators and exact event location.
 
-Each phase is integrated with CasADi's ``cvodes`` (Adams; functional iteration
-in the non-stiff :data:`FUNCTIONAL_PHASES`, Newton in the others) or, for a phase left a DAE
+Each phase is integrated with CasADi's ``cvodes`` (Adams, BDF in
+:data:`BDF_PHASES`; functional iteration in the non-stiff
+:data:`FUNCTIONAL_PHASES`, Newton in the others) or, for a phase left a DAE
 (:data:`~soccer_casadi.model.hybrid.EXPLICIT_PHASES`), ``idas``, in steps of its ``max_step``
 (:data:`~soccer_casadi.model.hybrid.FLIGHT_MAX_STEP`,
 :data:`~soccer_casadi.model.hybrid.ROLL_MAX_STEP`, a
@@ -127,6 +128,10 @@ _SIMULATOR_CACHE_SIZE = 8
 #: the constant and the half-sine foot launched 1.2e-9 apart (relative) with it, 8.8e-10
 #: with Newton.
 FUNCTIONAL_PHASES = frozenset({Phase.FLIGHT, Phase.STICK})
+#: Phases CVODES integrates by BDF rather than Adams: ROLL, whose chunk through the rest
+#: event runs into the regularised stop, stiff past Adams' stability (12 grass kicks:
+#: ROLL 4-6 ms each by BDF; by Adams the same but 25 and 32 ms for two of them).
+BDF_PHASES = frozenset({Phase.ROLL})
 #: Spans (s) up to this long (the Newton iterates of a root search, ~1e-11 s) are
 #: integrated in one first step of the whole span (CVODES ``step0``, no initial
 #: step estimate) with functional iteration: a third of a restart's cost. The error
@@ -228,7 +233,7 @@ class _Integrators:
             # BDF would take CONTACT's ~10 us friction mode in 26 % fewer steps (0.87 ms
             # against 1.22 ms a grass bounce) but broke the beta -> -beta mirror of the
             # event times to 1.7e-7 s, where Adams keeps 3e-8 s.
-            opts["linear_multistep_method"] = "adams"
+            opts["linear_multistep_method"] = "bdf" if pm.phase in BDF_PHASES else "adams"
             if pm.phase in FUNCTIONAL_PHASES:
                 opts["nonlinear_solver_iteration"] = "functional"
         opts.update(options)
