@@ -88,6 +88,7 @@ import casadi as ca
 import numpy as np
 
 from soccer_casadi.model import hybrid
+from soccer_casadi.model.casadi_lock import BUILD_LOCK, builds_expressions
 from soccer_casadi.model.components import STOP, Phase
 from soccer_casadi.errors import SimulationError
 from soccer_casadi.model.automaton import EVENT_TIME_TOLERANCE
@@ -210,6 +211,7 @@ class _Integrators:
         ``(t, x, p) -> (guard values, guard rates)``.
     """
 
+    @builds_expressions
     def __init__(self, model: HybridModel, pm: PhaseModel, rtol: float, atol: float, options: dict) -> None:
         dae = pm.dae
         tau = ca.SX.sym("tau")
@@ -252,7 +254,6 @@ class _Integrators:
             short["nonlinear_solver_iteration"] = "functional"
         self.short = _Buffered(self._grid_function(1, True, f"short_{self._name}", {**opts, **short}))
         self._grids: dict[tuple[int, bool], _Buffered] = {}
-        self._lock = threading.Lock()
 
     def _grid_function(self, n: int, with_guards: bool, name: str, options: dict | None = None) -> ca.Function:
         """``(x, p, t0, h) -> states at t0 + k h, k = 1..n`` (NX x n), with the guards there if asked.
@@ -281,7 +282,7 @@ class _Integrators:
         key = (n, with_guards)
         found = self._grids.get(key)
         if found is None:
-            with self._lock:
+            with BUILD_LOCK:
                 found = self._grids.get(key)
                 if found is None:
                     function = self.advance if key == (1, True) else self._grid_function(n, with_guards, f"grid{n}_{self._name}")
@@ -313,6 +314,7 @@ def _cached(cache: OrderedDict, key: tuple, build: Callable[[], object], size: i
     return found
 
 
+@builds_expressions
 def _structure_key(model: HybridModel, pm: PhaseModel, rtol: float, atol: float, options: dict) -> tuple:
     """What the integrators of a phase are a function of: its DAE, guards, step bound, tolerances, options."""
     t, x, p, dae = model.t, model.x, model.p, pm.dae
@@ -330,6 +332,7 @@ def _integrators(model: HybridModel, pm: PhaseModel, rtol: float, atol: float, o
     return _cached(_INTEGRATORS, key, lambda: _Integrators(model, pm, rtol, atol, options))
 
 
+@builds_expressions
 def _outputs(model: HybridModel, pm: PhaseModel) -> _Buffered:
     """``(t, x, p) -> (acceleration, forces...)`` of phase ``pm`` over :data:`_OUTPUT_BLOCK` samples, shared per structure."""
     t, x, p = model.t, model.x, model.p
@@ -447,6 +450,7 @@ class Simulator:
         Integrator tolerances (relative, absolute).
     """
 
+    @builds_expressions
     def __init__(self, model: HybridModel, rtol: float = 1e-10, atol: float = 1e-10) -> None:
         self.model = model
         self._grip = ca.Function("grip", [model.x, model.p], [model.rolling_reset()]) if model.has_ground else None
