@@ -9,8 +9,9 @@ no lift, no spin decay. Timed in this process, each the median of repeated runs:
   dt = 0.01 s);
 * ``simulate()``, the same kick bouncing, skidding and rolling to rest on
   grass (t_end = 30 s);
-* the same two with a new kick each call (v0 varied), so the model is rebuilt
-  and only the integrators are reused.
+* the same two with a new kick each call (v0 varied): a scenario of the same
+  structure, which runs on the same simulator (``simulator_for``; an earlier
+  ``--against`` simulator may rebuild the model and reuse only the integrators).
 
 Ratios are against the SciPy flights of the same run (DOP853, the faster, and
 RK45, solve_ivp's default). The CasADi
@@ -23,8 +24,8 @@ ratios are the numbers to compare. Run::
 
 ``--against FILE`` also times an earlier ``simulator.py`` (say
 ``git show 77f23e7:soccer_casadi/simulation/simulator.py > /tmp/before.py``)
-on the grass kick, alternating call by call with the current one, so a loaded
-machine slows both alike. ``--against-explicit STICK`` builds the earlier
+on the four ``simulate()`` workloads, alternating call by call with the current
+one and RK45, so a loaded machine slows all alike. ``--against-explicit STICK`` builds the earlier
 simulator's models with that ``EXPLICIT_PHASES`` of ``model/hybrid.py`` (the
 phases its integrators got as ODEs at that commit), comma-separated.
 
@@ -117,12 +118,12 @@ def count_calls(run) -> int:
     return counted[0]
 
 
-def new_kicks(scenario: Scenario):
-    """A run that simulates ``scenario`` with a different launch speed each call."""
+def new_kicks(scenario: Scenario, module=simulator):
+    """A run that simulates ``scenario`` with a different launch speed each call (``module.simulate``)."""
     speeds = iter(np.linspace(19.0, 21.0, 10_000))
 
     def run():
-        return simulator.simulate(dataclasses.replace(scenario, kick=dataclasses.replace(KICK, v0=float(next(speeds)))))
+        return module.simulate(dataclasses.replace(scenario, kick=dataclasses.replace(KICK, v0=float(next(speeds)))))
 
     return run
 
@@ -207,18 +208,26 @@ def main() -> None:
     for name, seconds, events, calls in rows:
         print(f"{name:52s} {seconds * 1e3:10.2f} {seconds / t_dop:9.2f} {seconds / t_rk45:7.2f} {events!s:>7s} {calls!s:>13s}")
     print(f"touchdown: simulate() {landing:.12f} s, DOP853 {landing_dop:.12f} s, RK45 {landing_rk45:.12f} s")
-    if against is not None:
-        then_run = lambda: against.simulate(GRASS)  # noqa: E731
+    if against is None:
+        return
+    workloads = {
+        "flight": (lambda: simulator.simulate(FLIGHT), lambda: against.simulate(FLIGHT)),
+        "grass": (lambda: simulator.simulate(GRASS), lambda: against.simulate(GRASS)),
+        "flight, a new kick each call": (new_kicks(FLIGHT), new_kicks(FLIGHT, against)),
+        "grass, a new kick each call": (new_kicks(GRASS), new_kicks(GRASS, against)),
+    }
+    for name, (now_run, then_run) in workloads.items():
+        repeats = args.repeats if "new kick" not in name or "flight" in name else max(3, args.repeats // 3)
         medians = alternating(
             {
-                "now": lambda: simulator.simulate(GRASS),
+                "now": now_run,
                 "against": then_run if explicit is None else built_with(explicit, then_run),
                 "rk45": lambda: scipy_flight("RK45"),
             },
-            args.repeats,
+            repeats,
         )
         now, then, rk45 = medians["now"], medians["against"], medians["rk45"]
-        print(f"grass, alternating with {args.against}: now {now * 1e3:.2f} ms ({now / rk45:.2f}x RK45), "
+        print(f"{name}, alternating with {args.against}: now {now * 1e3:.2f} ms ({now / rk45:.2f}x RK45), "
               f"then {then * 1e3:.2f} ms ({then / rk45:.2f}x RK45), RK45 {rk45 * 1e3:.2f} ms; {then / now:.2f}x faster")
 
 

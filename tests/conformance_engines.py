@@ -45,12 +45,12 @@ from typing import Sequence
 import fmpy
 import numpy as np
 
-from soccer_casadi import Air, Ground, Kick, Scenario, simulate, simulate_batch
+from soccer_casadi import Scenario, simulate, simulate_batch
 from soccer_casadi.batch import kernel as batch_kernel
 from soccer_casadi.fmu.export import scenario_json
 from soccer_casadi.fmu.variables import WIND_PARAMETERS, fmu_interface
-from soccer_casadi.model.config import load_ground
 from soccer_casadi.model.hybrid import HybridModel
+from soccer_casadi.model.structure import structure_of
 from soccer_casadi.optimal.problem import plane_crossing
 
 #: The five engines, in the order of the report's columns.
@@ -191,31 +191,6 @@ def run_batch(scenario: Scenario, planes: Sequence = ()) -> Run:
         final_t=float(result.final_t[0]), final_position=np.asarray(result.final_state[0, :3], float),
         planes=crossings, status=status, note=note,
     )
-
-
-def structure_of(scenario: Scenario) -> Scenario:
-    """The scenario an FMU of ``scenario``'s structure is built from: its compiled choices, other numbers.
-
-    The drag, lift and wind laws with their tables, whether K is given, whether there is a ground,
-    a kick phase (its profile, and v1, which the launch map compiles in) and a goal are kept; the
-    ball, the air's and the ground's numbers, the kick and the goal's place are the defaults. So
-    scenarios of one structure share an FMU, and every run sets its numbers as start values that
-    differ from the FMU's own (a number the FMU did not take would show).
-    """
-    air, kick = scenario.air, scenario.kick
-    sections = {
-        "air": Air(drag=air.drag, drag_table=air.drag_table, lift=air.lift, lift_table=air.lift_table,
-                   wind_profile=air.wind_profile, wind_table=air.wind_table,
-                   K=None if air.K is None else (0.005, 0.005, 0.005)),
-        "ground": load_ground("grass") if scenario.ground.enabled else Ground(),
-        "kick": Kick(v0=15.0, theta_deg=10.0, beta_deg=0.0, duration=0.008 if kick.duration > 0 else 0.0,
-                     profile=kick.profile, v1=kick.v1),
-    }
-    if getattr(scenario, "goal", None) is not None:
-        from soccer_casadi.model.config import load_goal
-
-        sections["goal"] = load_goal()
-    return Scenario(**sections)
 
 
 def fmu_start_values(scenario: Scenario) -> dict[str, float]:

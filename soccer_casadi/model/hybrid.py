@@ -202,17 +202,10 @@ class HybridModel:
         self.components: tuple[Component, ...] = tuple(
             components if components is not None else default_components(scenario)
         )
-        specs = [spec_of(scenario.ball, name) for name in ("mass", "diameter", "inertia_factor")]
-        for component in self.components:
-            specs += component.parameters()
-        names = [s.name for s in specs]
-        duplicates = sorted({n for n in names if names.count(n) > 1})
-        if duplicates:
-            raise ParameterError(f"parameters declared twice: {', '.join(duplicates)}")
-        self.layout = ParameterLayout(tuple(specs))
+        self.layout = ParameterLayout(parameter_specs(scenario, self.components))
         self.t = ca.SX.sym("t")
         self.x = ca.SX.sym("x", NX)
-        self.p = ca.SX.sym("p", len(specs))
+        self.p = ca.SX.sym("p", len(self.layout.specs))
         self.force_names: tuple[str, ...] = tuple(c.name for c in self.components)
         self._explicit_forms: dict[Phase, tuple] = {}
         present = list(Phase) if self.has_ground else [Phase.KICK, Phase.FLIGHT]
@@ -330,14 +323,7 @@ class HybridModel:
         return PhaseModel(phase, rhs, algebraic, dae, force_fn, guards, self._max_step(phase))
 
     def _max_step(self, phase: Phase) -> float:
-        if phase in (Phase.CONTACT, Phase.STICK):
-            period = 2 * math.pi * math.sqrt(self.scenario.ball.mass / self.scenario.ground.stiffness)
-            return period / CONTACT_STEPS_PER_PERIOD
-        if phase == Phase.ROLL:
-            return ROLL_MAX_STEP
-        if phase == Phase.KICK:
-            return max(self.scenario.kick.duration, 1e-6)
-        return FLIGHT_MAX_STEP
+        return phase_max_step(self.scenario, phase)
 
     def _guard(self, phase: Phase, index: int, name: str, g: ca.SX, explicit: ca.SX, reset, switching: bool) -> Guard:
         args = [self.t, self.x, self.p]
@@ -493,6 +479,42 @@ class _LazyPhases(Mapping):
 
     def __len__(self) -> int:
         return len(self._order)
+
+
+def phase_max_step(scenario: Scenario, phase: Phase) -> float:
+    """The longest internal step (s) of ``phase`` in a model of ``scenario``, from its numbers.
+
+    CONTACT and STICK: the spring period 2 pi sqrt(m / k) over :data:`CONTACT_STEPS_PER_PERIOD`;
+    ROLL :data:`ROLL_MAX_STEP`; KICK the kick's duration (at least 1 us); FLIGHT :data:`FLIGHT_MAX_STEP`.
+    """
+    if phase in (Phase.CONTACT, Phase.STICK):
+        period = 2 * math.pi * math.sqrt(scenario.ball.mass / scenario.ground.stiffness)
+        return period / CONTACT_STEPS_PER_PERIOD
+    if phase == Phase.ROLL:
+        return ROLL_MAX_STEP
+    if phase == Phase.KICK:
+        return max(scenario.kick.duration, 1e-6)
+    return FLIGHT_MAX_STEP
+
+
+def parameter_specs(scenario: Scenario, components: Iterable[Component]) -> tuple[ParameterSpec, ...]:
+    """The parameters of a model of ``scenario`` made of ``components``, in the order of ``p``, valued from ``scenario``.
+
+    The ball's mass, diameter and inertia factor, then each component's own.
+
+    Raises
+    ------
+    ParameterError
+        Two components declare a parameter of the same name.
+    """
+    specs = [spec_of(scenario.ball, name) for name in ("mass", "diameter", "inertia_factor")]
+    for component in components:
+        specs += component.parameters()
+    names = [s.name for s in specs]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ParameterError(f"parameters declared twice: {', '.join(duplicates)}")
+    return tuple(specs)
 
 
 def default_components(scenario: Scenario) -> list[Component]:

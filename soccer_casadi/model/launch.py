@@ -226,16 +226,27 @@ class LaunchMap:
             p_effective = p
         return x0, p_effective, self._phase(x0, p_effective)
 
-    def kick_vector(self) -> np.ndarray:
-        """The scenario's kick as the ``kick`` argument (v0, theta0 deg, beta0 deg, spin0)."""
-        kick = self.model.scenario.kick
+    def kick_vector(self, kick: Kick | None = None) -> np.ndarray:
+        """A kick (default the scenario's) as the ``kick`` argument (v0, theta0 deg, beta0 deg, spin0)."""
+        kick = self.model.scenario.kick if kick is None else kick
         return np.array([kick.v0, kick.theta_deg, kick.beta_deg, *kick.spin], dtype=float)
 
-    def start(self, p: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, Phase | int]:
-        """(x0, p_effective, phase0) of the scenario's own kick (SI; ``p`` defaults to the nominal values)."""
+    def start(self, p: np.ndarray | None = None, kick: Kick | None = None) -> tuple[np.ndarray, np.ndarray, Phase | int]:
+        """(x0, p_effective, phase0) of a kick from its position (SI).
+
+        Parameters
+        ----------
+        p : numpy.ndarray, optional
+            Parameter vector; defaults to the nominal values.
+        kick : Kick, optional
+            Defaults to the scenario's own. Its v0, angles, spin and position are
+            read; its duration, lever arm and v1 are the model's (``p``, the
+            structure).
+        """
         model = self.model
+        kick = model.scenario.kick if kick is None else kick
         p = model.layout.values() if p is None else np.asarray(p, dtype=float).reshape(-1)
-        x0, p_effective, phase0 = self.function(self.kick_vector(), np.asarray(model.scenario.kick.position, float), p)
+        x0, p_effective, phase0 = self.function(self.kick_vector(kick), np.asarray(kick.position, float), p)
         x0, p_effective = _column(x0), _column(p_effective)
         self._check(phase0, x0, p_effective)
         return x0, p_effective, _phase(phase0)

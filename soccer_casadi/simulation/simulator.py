@@ -92,8 +92,9 @@ from soccer_casadi.model.casadi_lock import BUILD_LOCK, builds_expressions
 from soccer_casadi.model.components import STOP, Phase
 from soccer_casadi.errors import SimulationError
 from soccer_casadi.model.automaton import EVENT_TIME_TOLERANCE
-from soccer_casadi.model.hybrid import NX, HybridModel, PhaseModel
-from soccer_casadi.model.params import Scenario
+from soccer_casadi.model.hybrid import NX, HybridModel, PhaseModel, default_components, parameter_specs
+from soccer_casadi.model.params import Kick, Scenario
+from soccer_casadi.model.structure import structure_of
 from soccer_casadi.simulation.trajectory import Event, Trajectory
 
 _MAX_ROOT_ITERATIONS = 100
@@ -496,6 +497,7 @@ class Simulator:
         t_end: float | None = None,
         dt: float | None = None,
         progress: Callable[[float], None] | None = None,
+        kick: Kick | None = None,
     ) -> Trajectory:
         """Simulate from ``x0`` at t = 0 until ``t_end``, a stop, or rest.
 
@@ -504,15 +506,18 @@ class Simulator:
         p : numpy.ndarray, optional
             Parameter vector (SI); defaults to the model's nominal values.
         x0 : numpy.ndarray, optional
-            Initial state (9,). By default the scenario's kick starts the run
-            through the model's launch map (:mod:`soccer_casadi.model.launch`),
-            which also puts the foot's force of a kick phase into ``p``.
+            Initial state (9,). By default the kick starts the run through the
+            model's launch map (:mod:`soccer_casadi.model.launch`), which also
+            puts the foot's force of a kick phase into ``p``.
         t_end : float, optional
             Final time (s); defaults to the scenario's settings.
         dt : float, optional
             Output sampling interval (s); defaults to the scenario's settings.
         progress : callable, optional
             Called with the fraction of ``t_end`` done after each step.
+        kick : Kick, optional
+            The kick launched when ``x0`` is not given (its v0, angles, spin and
+            position); defaults to the scenario's.
 
         Returns
         -------
@@ -531,7 +536,7 @@ class Simulator:
         if not (math.isfinite(t_end) and t_end > 0 and math.isfinite(dt) and dt > 0):
             raise SimulationError(f"t_end and dt must be > 0 s, got t_end={t_end!r}, dt={dt!r}")
         if x is None:
-            x, p, phase = model.launch.start(p)
+            x, p, phase = model.launch.start(p, kick)
         else:
             phase = model.launch.phase_of(x, p)
         run = _Run(self, p)
@@ -1272,32 +1277,98 @@ def _step_bounds() -> tuple[float, float, int]:
     return hybrid.FLIGHT_MAX_STEP, hybrid.ROLL_MAX_STEP, hybrid.CONTACT_STEPS_PER_PERIOD
 
 
+#: Simulators by structure (:func:`simulator_for`), and the last scenarios simulated with
+#: their simulator and parameter vector (:func:`simulate` again with one of them only integrates).
 _SIMULATORS: OrderedDict[tuple, Simulator] = OrderedDict()
+_PREPARED: OrderedDict[tuple, tuple[Simulator, np.ndarray]] = OrderedDict()
 
 
 def simulate(scenario: Scenario | None = None, **run_options) -> Trajectory:
-    """Simulate ``scenario`` once, with its model built once per process.
+    """Simulate ``scenario`` once, with its model built once per process and structure.
 
-    The model and its :class:`Simulator` are kept (the last few, by scenario and
-    the step bounds of :mod:`soccer_casadi.model.hybrid`), so calling again with
-    the same scenario only integrates.
+    The model and its :class:`Simulator` are kept per structure (:func:`simulator_for`):
+    a scenario that differs from an earlier one in its numbers only (another kick, ball,
+    ground material, wind) only integrates, with its numbers as the parameters.
 
     Parameters
     ----------
     scenario : Scenario, optional
         Defaults to :class:`Scenario` (the paper's ball, v0 = 20 m/s, 30 deg, 30 deg).
     **run_options
-        Passed to :meth:`Simulator.run` (``p``, ``x0``, ``t_end``, ``dt``, ``progress``).
+        Passed to :meth:`Simulator.run` (``p``, ``x0``, ``t_end``, ``dt``, ``progress``,
+        ``kick``); ``p`` defaults to the scenario's numbers, ``t_end`` and ``dt`` to its
+        settings, ``kick`` to its kick.
 
     Returns
     -------
     Trajectory
     """
     scenario = scenario or Scenario()
+
+    def prepare() -> tuple[Simulator, np.ndarray]:
+        simulator = simulator_for(scenario)
+        return simulator, parameter_values(simulator.model, scenario)
+
+    simulator, p = _cached(_PREPARED, (scenario, _step_bounds()), prepare, _SIMULATOR_CACHE_SIZE)
     settings = scenario.settings
+    defaults = {"t_end": settings.t_end, "dt": settings.dt, "kick": scenario.kick, "p": p.copy()}
+    for name, value in defaults.items():
+        if run_options.get(name) is None:
+            run_options[name] = value
+    return simulator.run(**run_options)
+
+
+def simulator_for(scenario: Scenario) -> Simulator:
+    """The process's :class:`Simulator` of ``scenario``'s structure, step bounds and tolerances, built on first use.
+
+    Scenarios that differ only in numbers that are parameters of the model
+    (:func:`~soccer_casadi.model.structure.structure_of`) and that leave every phase's
+    longest step (:func:`~soccer_casadi.model.hybrid.phase_max_step`: the spring period
+    sqrt(m / k), the kick's duration) as it is share it: another kick, wind, air or
+    friction. Run it with :func:`parameter_values` of the scenario and its kick; the
+    result is the one a simulator of the scenario's own model gives, to the last bit.
+    The last few are kept.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    Simulator
+        Its model is that of the first scenario of this structure simulated.
+    """
+    settings = scenario.settings
+    steps = tuple(hybrid.phase_max_step(scenario, phase) for phase in Phase if phase != Phase.REST)
 
     def build() -> Simulator:
         return Simulator(HybridModel(scenario), rtol=settings.rtol, atol=settings.atol)
 
-    simulator = _cached(_SIMULATORS, (scenario, _step_bounds()), build, _SIMULATOR_CACHE_SIZE)
-    return simulator.run(**run_options)
+    key = (structure_of(scenario), steps, settings.rtol, settings.atol, _step_bounds())
+    return _cached(_SIMULATORS, key, build, _SIMULATOR_CACHE_SIZE)
+
+
+def parameter_values(model: HybridModel, scenario: Scenario) -> np.ndarray:
+    """``scenario``'s numbers as the parameter vector of ``model``, a model of its structure (SI).
+
+    Parameters
+    ----------
+    model : HybridModel
+        A model of ``scenario``'s structure (:func:`simulator_for`).
+    scenario : Scenario
+
+    Returns
+    -------
+    numpy.ndarray
+        ``p`` in the order of ``model.layout``.
+
+    Raises
+    ------
+    SimulationError
+        ``model`` is not of ``scenario``'s structure (its parameters differ).
+    """
+    specs = parameter_specs(scenario, default_components(scenario))
+    names = tuple(spec.name for spec in specs)
+    if names != model.layout.names:
+        raise SimulationError(f"the model's parameters {model.layout.names} are not the scenario's {names}")
+    return np.array([spec.value for spec in specs], dtype=float)

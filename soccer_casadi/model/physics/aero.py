@@ -56,7 +56,7 @@ import casadi as ca
 
 from soccer_casadi.model.components import Context, Contribution, ParameterSpec, Phase, zero3
 from soccer_casadi.model.params import Air, Ball, spec_of
-from soccer_casadi.model.physics.tables import load_table, pchip_expression, pchip_ratio_expression
+from soccer_casadi.model.physics.tables import load_table, pchip_expression, pchip_ratio_expression, require_origin
 from soccer_casadi.model.physics.wind import Wind
 
 #: Regularisation of |v| (m/s) so that d|v|/dv stays finite at v = 0.
@@ -219,8 +219,7 @@ class MagnusLift:
         self.wind = Wind(air)
         self._table = load_table(air.lift_table, LIFT_TABLE_COLUMNS) if air.lift == "table" else None
         if self._table is not None:
-            # Builds the expression once to reject a table that does not start at 0,0.
-            pchip_ratio_expression(ca.SX.sym("s"), self._table.column("s"), self._table.column("cl"))
+            require_origin(self._table.column("s"), self._table.column("cl"))
 
     def parameters(self) -> list[ParameterSpec]:
         # AirDrag owns the density unless K is given directly.

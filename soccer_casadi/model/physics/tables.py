@@ -225,6 +225,18 @@ def pchip_expression(s: ca.SX, x: np.ndarray, y: np.ndarray) -> ca.SX:
     return _segments(s, x, pieces, ca.SX(float(y[0])), ca.SX(float(y[-1])))
 
 
+def require_origin(x: np.ndarray, y: np.ndarray) -> None:
+    """Refuse a table for :func:`pchip_ratio_expression` that does not start at (0, 0).
+
+    Raises
+    ------
+    ParameterError
+        ``x[0]`` or ``y[0]`` is not zero.
+    """
+    if x[0] != 0.0 or y[0] != 0.0:
+        raise ParameterError("a table used as y/x must start with the row 0,0 (no spin, no lift)")
+
+
 def pchip_ratio_expression(s: ca.SX, x: np.ndarray, y: np.ndarray) -> ca.SX:
     """The PCHIP interpolant of (x, y) divided by ``s``, smooth down to s = 0.
 
@@ -242,8 +254,7 @@ def pchip_ratio_expression(s: ca.SX, x: np.ndarray, y: np.ndarray) -> ca.SX:
     -------
     casadi.SX
     """
-    if x[0] != 0.0 or y[0] != 0.0:
-        raise ParameterError("a table used as y/x must start with the row 0,0 (no spin, no lift)")
+    require_origin(x, y)
     coeffs = cubic_coefficients(x, y)
     _, c1, c2, c3 = coeffs[0]
     pieces = [c1 + s * (c2 + s * c3)]
