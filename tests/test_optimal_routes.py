@@ -22,7 +22,7 @@ from soccer_casadi.model import config
 from soccer_casadi.model.components import Phase
 from soccer_casadi.model.params import Scenario
 from soccer_casadi.optimal.modes import Leg
-from soccer_casadi.optimal.problem import KickBounds
+from soccer_casadi.optimal.problem import KickBounds, position_at
 from soccer_casadi.optimal.routes import RouteProblem, follows_route
 
 GROUND_PASS = ["--to", "20,0,-5", "--time", "2.5", "--route", "ground", "--ground", "grass"]
@@ -239,3 +239,19 @@ def test_free_spin_is_no_dearer_and_verifies():
     assert free.cost <= without.cost + 1e-6
     assert np.abs(free.kick[3:6]).max() > 1e-3  # the spin is used, within its bound
     assert np.abs(free.kick[3:6]).max() <= 30.0
+
+
+def test_bouncing_pass_sensitivity_matches_finite_differences_of_the_exact_simulator(bouncing_pass):
+    """Every column of the JSON's d(arrival)/d(kick), the spins' too, against central differences of
+    ``simulate()`` (the contact legs' RK4 steps must be stable for the patch's twisting friction, which an
+    unspun kick leaves at rest: at 1 ms steps its column read 849 and -3184 m per rad/s, 1e5 times too big)."""
+    result = bouncing_pass[1]
+    problem = RouteProblem(Scenario(ground=config.load_ground("grass")), "bounce", target=(30.0, 0.0, 8.0), arrival_time=3.0)
+    kick = np.array([result["kick"]["v0"], result["kick"]["theta"], result["kick"]["beta"], *result["kick"]["spin"]])
+    jacobian = np.asarray(result["sensitivity"]["jacobian"])
+    for column, h in enumerate((1e-4, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2)):
+        up, down = kick.copy(), kick.copy()
+        up[column] += h
+        down[column] -= h
+        difference = (position_at(problem.simulate(up, 3.05), 3.0) - position_at(problem.simulate(down, 3.05), 3.0)) / (2 * h)
+        assert np.allclose(jacobian[:, column], difference, rtol=0.02, atol=2e-3), (column, jacobian[:, column], difference)

@@ -58,6 +58,8 @@ MAX_STEPS = 400
 STEP_ERROR = 1e-4
 #: Each cut takes this fraction of the steps.
 STEP_CUT = 0.8
+#: Spin (rad/s, on each axis) added to a leg's start for the step check of :func:`_fewest_steps`.
+SPIN_PROBE = 1e-3
 #: Inner nodes per leg at which the leg's other guards are kept non-negative.
 CHECKS_PER_LEG = 4
 #: A guard this close to zero at the launch starts on its surface (units of the guard).
@@ -261,22 +263,35 @@ def _end_state(step: ca.Function, reset: ca.Function | None, t: float, x: np.nda
 
 def _fewest_steps(step: ca.Function, reset: ca.Function | None, t: float, x: np.ndarray, p: np.ndarray,
                   duration: float, planned: float, steps: int) -> int:
-    """Fewest steps (at least :data:`MIN_STEPS`, at most ``steps``) for a leg planned ``planned`` s long.
+    """Fewest steps (at least :data:`MIN_STEPS`, at most :data:`MAX_STEPS`) for a leg planned ``planned`` s long.
 
-    The leg from ``x`` at ``t`` over ``duration`` (s), with steps of ``planned / n``: n is cut by
-    :data:`STEP_CUT` while the next leg's start (the state after the ending guard's ``reset``; the
-    end state of a last leg) lies within :data:`STEP_ERROR` of the one with twice as many steps (an
-    unstable step size fails it: its end state is far off, or not finite). The reset matters: the
-    one into rolling projects out the slip that a skid's steps get wrong at first order as it ends.
+    The leg from ``x`` at ``t`` over ``duration`` (s), with steps of ``planned / n``, is accurate
+    with n steps where the next leg's start (the state after the ending guard's ``reset``; the
+    end state of a last leg) lies within :data:`STEP_ERROR` of the one with twice as many steps,
+    from ``x`` and from ``x`` with its spin moved by :data:`SPIN_PROBE` (an unstable step size
+    fails it: its end state is far off, or not finite; the probe excites the modes an unspun
+    kick leaves at rest, such as the contact patch's twisting friction about the vertical, whose
+    time scale is a fraction of a millisecond). ``steps`` is doubled until accurate, then cut by
+    :data:`STEP_CUT` while it stays so. The reset matters: the one into rolling projects out the
+    slip that a skid's steps get wrong at first order as it ends.
     """
+    probed = x.copy()
+    probed[6:9] += SPIN_PROBE
+
+    def accurate(n: int) -> bool:
+        m = max(int(math.ceil(n * duration / planned)), 1)  # the same step length over the guess's leg
+        for start in (x, probed):
+            coarse, fine = (_end_state(step, reset, t, start, p, duration, k) for k in (m, 2 * m))
+            if not (np.all(np.isfinite(coarse)) and np.max(np.abs(coarse - fine)) <= STEP_ERROR):
+                return False
+        return True
+
     best = steps
+    while best < MAX_STEPS and not accurate(best):
+        best = min(2 * best, MAX_STEPS)
     while True:
         n = int(math.ceil(STEP_CUT * best))
-        if n < MIN_STEPS or n >= best:
-            return best
-        m = max(int(math.ceil(n * duration / planned)), 1)  # the same step length over the guess's leg
-        coarse, fine = (_end_state(step, reset, t, x, p, duration, k) for k in (m, 2 * m))
-        if not (np.all(np.isfinite(coarse)) and np.max(np.abs(coarse - fine)) <= STEP_ERROR):
+        if n < MIN_STEPS or n >= best or not accurate(n):
             return best
         best = n
 
