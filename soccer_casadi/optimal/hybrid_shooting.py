@@ -58,7 +58,7 @@ MAX_STEPS = 400
 STEP_ERROR = 1e-4
 #: Each cut takes this fraction of the steps.
 STEP_CUT = 0.8
-#: Spin (rad/s, on each axis) added to a leg's start for the step check of :func:`_fewest_steps`.
+#: Spin (rad/s, on each axis) added to a leg's start for the stability check of :func:`_fewest_steps`.
 SPIN_PROBE = 1e-3
 #: Inner nodes per leg at which the leg's other guards are kept non-negative.
 CHECKS_PER_LEG = 4
@@ -213,7 +213,7 @@ _STEPS: dict[tuple[int, Phase], tuple[HybridModel, ca.Function]] = {}
 
 def plan_legs(
     model: HybridModel, legs: Sequence[Leg], kick: np.ndarray, position: np.ndarray, p: np.ndarray,
-    durations: Sequence[float] | None = None,
+    durations: Sequence[float] | None = None, stable: bool = False,
 ) -> list[LegPlan]:
     """The transcription plan of ``legs`` for the kick ``kick`` (the guess the legs were read from).
 
@@ -221,7 +221,8 @@ def plan_legs(
     the legs' own), cut by :data:`STEP_CUT` while the error allows (:func:`_fewest_steps`; not
     below :data:`MIN_STEPS`); its checks are the switching guards of its phase (its ending guard
     among them) that are positive at every check node of the kick's RK4 rollout through the
-    legs, and, at the launch, the rates of the guards that start on their surface.
+    legs, and, at the launch, the rates of the guards that start on their surface. ``stable``: steps
+    stable for perturbations of the spin too (:func:`_fewest_steps`), the plan of a sensitivity.
     """
     durations = [leg.duration for leg in legs] if durations is None else list(durations)
     x, p_eff, _ = model.launch.function(kick, position, p)
@@ -232,7 +233,7 @@ def plan_legs(
         step = _step_function(model, leg.phase)
         guards = model.phases[leg.phase].guards
         reset = guards[leg.guard].reset if leg.guard is not None else None
-        steps = _fewest_steps(step, reset, t, x, p_eff, duration, STEP_MARGIN * duration, steps)
+        steps = _fewest_steps(step, reset, t, x, p_eff, duration, STEP_MARGIN * duration, steps, stable)
         switching = [j for j, guard in enumerate(guards) if guard.switching]
         start = []
         if k == 0:  # the launch: guards on their surface at t = 0 must not be crossing it
@@ -262,32 +263,38 @@ def _end_state(step: ca.Function, reset: ca.Function | None, t: float, x: np.nda
 
 
 def _fewest_steps(step: ca.Function, reset: ca.Function | None, t: float, x: np.ndarray, p: np.ndarray,
-                  duration: float, planned: float, steps: int) -> int:
-    """Fewest steps (at least :data:`MIN_STEPS`, at most :data:`MAX_STEPS`) for a leg planned ``planned`` s long.
+                  duration: float, planned: float, steps: int, stable: bool = False) -> int:
+    """Fewest steps (at least :data:`MIN_STEPS`) for a leg planned ``planned`` s long.
 
     The leg from ``x`` at ``t`` over ``duration`` (s), with steps of ``planned / n``, is accurate
     with n steps where the next leg's start (the state after the ending guard's ``reset``; the
-    end state of a last leg) lies within :data:`STEP_ERROR` of the one with twice as many steps,
-    from ``x`` and from ``x`` with its spin moved by :data:`SPIN_PROBE` (an unstable step size
-    fails it: its end state is far off, or not finite; the probe excites the modes an unspun
-    kick leaves at rest, such as the contact patch's twisting friction about the vertical, whose
-    time scale is a fraction of a millisecond). ``steps`` is doubled until accurate, then cut by
-    :data:`STEP_CUT` while it stays so. The reset matters: the one into rolling projects out the
-    slip that a skid's steps get wrong at first order as it ends.
+    end state of a last leg) lies within :data:`STEP_ERROR` of the one with twice as many steps
+    (an unstable step size fails it: its end state is far off, or not finite). ``steps`` is cut
+    by :data:`STEP_CUT` while the leg stays accurate. The reset matters: the one into rolling
+    projects out the slip that a skid's steps get wrong at first order as it ends.
+
+    ``stable``: the leg must also be accurate from ``x`` with its spin moved by
+    :data:`SPIN_PROBE`, and ``steps`` is doubled (up to :data:`MAX_STEPS`) until it is. The probe
+    excites the modes an unspun kick leaves at rest, such as the contact patch's twisting friction
+    about the vertical (a time scale under a millisecond), which derivatives with respect to the
+    spin see.
     """
-    probed = x.copy()
-    probed[6:9] += SPIN_PROBE
+    starts = [x]
+    if stable:
+        probed = x.copy()
+        probed[6:9] += SPIN_PROBE
+        starts.append(probed)
 
     def accurate(n: int) -> bool:
         m = max(int(math.ceil(n * duration / planned)), 1)  # the same step length over the guess's leg
-        for start in (x, probed):
+        for start in starts:
             coarse, fine = (_end_state(step, reset, t, start, p, duration, k) for k in (m, 2 * m))
             if not (np.all(np.isfinite(coarse)) and np.max(np.abs(coarse - fine)) <= STEP_ERROR):
                 return False
         return True
 
     best = steps
-    while best < MAX_STEPS and not accurate(best):
+    while stable and best < MAX_STEPS and not accurate(best):
         best = min(2 * best, MAX_STEPS)
     while True:
         n = int(math.ceil(STEP_CUT * best))

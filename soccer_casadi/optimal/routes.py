@@ -214,7 +214,6 @@ class _Solver:
     ubg: np.ndarray
     build_time_s: float
     _ipopt: ca.Function | None = None
-    _sensitivity: ca.Function | None = None
 
     @property
     def ipopt(self) -> ca.Function:
@@ -224,21 +223,28 @@ class _Solver:
             self._ipopt = ca.nlpsol("route_ipopt", "ipopt", self.nlp, options)
         return self._ipopt
 
-    def sensitivity(self, to_rest: bool) -> ca.Function:
-        """``(kick, durations, position, p) -> d(arrival point) / d(kick)`` (3, 6), the durations following
-        the guards (and the fixed arrival time): the implicit function theorem on the legs' equations."""
-        if self._sensitivity is None:
-            kick, d = ca.SX.sym("kick", 6), ca.SX.sym("d", self.shooting.n_legs)
-            position, p = ca.SX.sym("position", 3), ca.SX.sym("p", self.shooting.model.p.numel())
-            x_end, guards_end = self.shooting.rollout(kick, d, position, p)[0:2]
+
+def _sensitivity(model: HybridModel, plan: tuple[LegPlan, ...], to_rest: bool) -> ca.Function:
+    """``(kick, durations, position, p) -> d(arrival point) / d(kick)`` (3, 6) along ``plan``: the implicit
+    function theorem on the legs' equations, the durations following the guards (and the fixed arrival
+    time unless ``to_rest``). Built once per scenario, plan and goal kind.
+    """
+    key = (model.scenario, plan, to_rest)
+    with BUILD_LOCK:
+        if key not in _SENSITIVITIES:
+            shooting = HybridShooting(model, plan)
+            kick, d = ca.SX.sym("kick", 6), ca.SX.sym("d", shooting.n_legs)
+            position, p = ca.SX.sym("position", 3), ca.SX.sym("p", model.p.numel())
+            x_end, guards_end = shooting.rollout(kick, d, position, p)[0:2]
             equations = guards_end if to_rest else ca.vertcat(guards_end, ca.sum1(d))
             d_kick = -ca.solve(ca.jacobian(equations, d), ca.jacobian(equations, kick))
             jacobian = ca.jacobian(x_end[0:3], kick) + ca.mtimes(ca.jacobian(x_end[0:3], d), d_kick)
-            self._sensitivity = ca.Function("route_sensitivity", [kick, d, position, p], [jacobian])
-        return self._sensitivity
+            _SENSITIVITIES[key] = ca.Function("route_sensitivity", [kick, d, position, p], [jacobian])
+        return _SENSITIVITIES[key]
 
 
 _SOLVERS: dict[tuple, _Solver] = {}
+_SENSITIVITIES: dict[tuple, ca.Function] = {}
 
 
 class RouteProblem:
@@ -475,7 +481,10 @@ class RouteProblem:
         durations = z[nk:]
         x_end, _, _, nodes = (np.asarray(v) for v in solver.shooting.rollout(kick, durations, self.start, self.p))
         def jacobian() -> np.ndarray:
-            return np.asarray(solver.sensitivity(self.to_rest)(kick, durations, self.start, self.p))
+            # on steps stable for a perturbed spin too: the NLP's steps, checked on the unspun kick alone, may not
+            # be (the contact patch's twisting friction), and its spin columns would be off by orders of magnitude
+            stable = tuple(plan_legs(self.model, legs, kick, self.start, self.p, durations, stable=True))
+            return np.asarray(_sensitivity(self.model, stable, self.to_rest)(kick, durations, self.start, self.p))
 
         return RouteSolution(
             route=self.route, kick=kick, durations=durations, legs=list(legs), solver=report,
