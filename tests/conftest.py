@@ -8,15 +8,24 @@ ctypes thunk that is freed when the run returns, and the next FMU that logs
 through the default callbacks jumps into freed memory (a segfault, seen in a
 full run). After every test the proxy is pointed back at a logger that lives as
 long as the process.
+
+Hypothesis draws new random examples on every run, except under the profile
+``ci`` (``HYPOTHESIS_PROFILE=ci``, set by ``.ci/run``), which draws the same ones
+each time: a property that fails in CI fails again when rerun.
 """
 
 from __future__ import annotations
 
+import os
 from ctypes import byref
 
 import pytest
+from hypothesis import settings
 from fmpy import fmi2
 from fmpy.logging import addLoggerProxy
+
+settings.register_profile("ci", derandomize=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 #: fmpy's default FMI 2 logger as a ctypes thunk, and callbacks holding it, kept alive for the session.
 _LIVE_LOGGER = fmi2.fmi2CallbackLoggerTYPE(fmi2.printLogMessage)

@@ -1,6 +1,7 @@
 """Properties that hold for every kick (hypothesis explores the kick space)."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from soccer_casadi import Air, Kick, Phase, Scenario, Settings, simulate
@@ -55,13 +56,21 @@ def test_mirrored_orientation_mirrors_z(v0, theta, beta, drag):
     # time inherits that error divided by its guard's rate, which is small for the grip
     # (slip speed) event, hence 1e-7 s.
     np.testing.assert_allclose([e.t for e in left.events], [e.t for e in right.events], rtol=0, atol=1e-7)
-    # The two paths coincide to 1e-7 m: each event's position is compared with its mirror image
-    # carried along the path by the event-time difference checked above (at a grip, 4e-8 s of it
-    # is 5e-7 m at the 13.5 m/s the ball still sinks into the turf; v0 23 m/s, 70 deg, 2 deg).
+    # The two paths coincide to 1e-7 m across the path: each event's mirrored position lies within
+    # 1e-7 m of the line through its twin along the twin's velocity. Along the path the two events
+    # may sit apart by what the event-time tolerance above allows (a grip event, whose guard rate is
+    # small, found 4e-8 s apart is 5e-7 m apart at the 13.5 m/s the ball still sinks into the turf;
+    # v0 23 m/s, 70 deg, 2 deg); a well-conditioned event (a touchdown) sits where its twin does, even
+    # when rounding at the bounces before has shifted one path in time (1.05e-8 s, 10 m/s: v0 27 m/s,
+    # 55.5 deg, 2.5 deg, where carrying one event along the path by the time difference put it 1.08e-7 m off).
     mirror = np.array([1.0, 1.0, -1.0])
     for a, b in zip(left.events, right.events):
-        on_path = a.position - a.velocity * (a.t - b.t)
-        np.testing.assert_allclose(on_path, b.position * mirror, atol=1e-7)
+        gap = a.position * mirror - b.position
+        speed = float(np.linalg.norm(b.velocity))
+        along = float(gap @ b.velocity) / speed if speed > 0 else 0.0
+        across = gap - (along / speed) * b.velocity if speed > 0 else gap
+        assert np.linalg.norm(across) <= 1e-7, (a.kind, a.t, gap)
+        assert abs(along) <= 1e-7 + speed * 1e-7, (a.kind, a.t, gap)
 
 
 @settings(max_examples=8, deadline=None)
@@ -72,3 +81,15 @@ def test_doubling_K_shortens_the_range(v0, theta, beta, drag, K):
         return trajectory.horizontal_distance(trajectory.landing)
 
     assert landing_range(2 * K) < landing_range(K)
+
+
+@pytest.mark.xfail(strict=True, reason="open defect: mirrored kicks stick 1.5e-6 s apart at this first bounce, "
+                   "though their paths coincide to 1e-7 m; found by the mirror property above")
+def test_mirrored_kick_sticks_at_the_same_time_at_the_first_bounce():
+    def run(beta):
+        kick = Kick(v0=27.75, theta_deg=68.0, beta_deg=beta)
+        return simulate(Scenario(air=Air(drag="quadratic"), ground=load_ground("turf"), kick=kick, settings=Settings(t_end=5.0)))
+
+    left, right = run(1.0), run(-1.0)
+    sticks = [next(e.t for e in trajectory.events if e.kind == "stick") for trajectory in (left, right)]
+    assert abs(sticks[0] - sticks[1]) <= 1e-7
