@@ -1,5 +1,7 @@
 """Events are located exactly, never missed, and do not depend on the output sampling."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -175,6 +177,8 @@ class _AnalyticGuards:
     def __init__(self, guards):
         self.guards = guards  # (value, rate) functions of t
         self.calls = 0
+        # exact both ways in time, as FLIGHT is near enough: the search may integrate back from the fired end
+        self.phase_model = SimpleNamespace(phase=Phase.FLIGHT)
 
     def state(self, t):
         return (np.array([t]), np.array([g(t) for g, _ in self.guards]), np.array([r(t) for _, r in self.guards]))

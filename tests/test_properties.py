@@ -83,13 +83,15 @@ def test_doubling_K_shortens_the_range(v0, theta, beta, drag, K):
     assert landing_range(2 * K) < landing_range(K)
 
 
-@pytest.mark.xfail(strict=True, reason="open defect: mirrored kicks stick 1.5e-6 s apart at this first bounce, "
-                   "though their paths coincide to 1e-7 m; found by the mirror property above")
-def test_mirrored_kick_sticks_at_the_same_time_at_the_first_bounce():
-    def run(beta):
+def test_a_stick_is_found_where_it_is_whatever_the_horizon_and_the_mirror():
+    """The first stick of a kick to the left and to the right at the same time as in a run that ends just
+    after it (the root search once integrated back from the far, sticking end of its bracket, where the
+    friction had drawn the slip to its floor, and put this stick 1.8e-6 and 3.3e-6 s late)."""
+    def stick(beta, t_end):
         kick = Kick(v0=27.75, theta_deg=68.0, beta_deg=beta)
-        return simulate(Scenario(air=Air(drag="quadratic"), ground=load_ground("turf"), kick=kick, settings=Settings(t_end=5.0)))
+        run = simulate(Scenario(air=Air(drag="quadratic"), ground=load_ground("turf"), kick=kick, settings=Settings(t_end=t_end)))
+        return next(e.t for e in run.events if e.kind == "stick")
 
-    left, right = run(1.0), run(-1.0)
-    sticks = [next(e.t for e in trajectory.events if e.kind == "stick") for trajectory in (left, right)]
-    assert abs(sticks[0] - sticks[1]) <= 1e-7
+    just_after = stick(1.0, 4.30146)
+    for beta in (1.0, -1.0):
+        assert abs(stick(beta, 5.0) - just_after) <= 1e-9

@@ -134,6 +134,13 @@ FUNCTIONAL_PHASES = frozenset({Phase.FLIGHT, Phase.STICK})
 #: event runs into the regularised stop, stiff past Adams' stability (12 grass kicks:
 #: ROLL 4-6 ms each by BDF; by Adams the same but 25 and 32 ms for two of them).
 BDF_PHASES = frozenset({Phase.ROLL})
+#: Phases a root search may integrate backwards in, from the fired end of its bracket
+#: towards the root (when that is much nearer than the positive end). Not CONTACT, STICK
+#: or ROLL: their regularised friction draws the slip to its floor within microseconds,
+#: so the state past a stick has forgotten when the slip got there, and integrating back
+#: from it located a stick 1.8e-6 s late (v0 27.75 m/s, 68 deg, 1 deg on turf; the
+#: forward iterates put it at 4.3014422 s, as a run that ends just after it does).
+BACKWARD_PHASES = frozenset({Phase.FLIGHT})
 #: Spans (s) up to this long (the Newton iterates of a root search, ~1e-11 s) are
 #: integrated in one first step of the whole span (CVODES ``step0``, no initial
 #: step estimate) with functional iteration: a third of a restart's cost. The error
@@ -983,8 +990,8 @@ class _Run:
         the bracket of the guards' minimum: the first iterate is the earliest root
         of the guards' cubic Hermite interpolants on [a, b], nudged as below; each further one is
         integrated from the latest iterate on the positive side (all guards > 0),
-        or from ``origin`` before there is one, or back from the fired end once
-        that is an iterate and four times nearer. From an iterate on the fired side
+        or from ``origin`` before there is one, or (in :data:`BACKWARD_PHASES`) back
+        from the fired end once that is an iterate and four times nearer. From an iterate on the fired side
         the next is the latest Newton root of the fired guards; from one on the
         positive side, the earliest zero of the guards' quadratic extrapolations
         (their curvature from the two latest positive iterates; Newton without
@@ -1012,8 +1019,9 @@ class _Run:
         previous = None  # (time, rates) of the positive iterate before a
         searched = False  # b is an iterate's
         lengths = [math.inf, b - a]
+        backward = stepper.phase_model.phase in BACKWARD_PHASES
         for _ in range(_MAX_ROOT_ITERATIONS):
-            if searched and b - tau < 0.25 * (t0 + tau - ts):
+            if backward and searched and b - tau < 0.25 * (t0 + tau - ts):
                 # much nearer the fired end than the positive one: back from there
                 x, g, r = stepper.advance(xb, self.p, t0 + b, tau - b)
             else:
