@@ -120,7 +120,7 @@ def test_dask_local_cluster_gives_identical_results(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     spec = load_spec(write_spec(tmp_path))
     local = load_sweep(run_sweep(spec, tmp_path / "local", progress=False))
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             remote = load_sweep(run_sweep(spec, tmp_path / "dask", client=client, progress=False))
     assert remote.equals(local)
@@ -132,7 +132,7 @@ def test_killed_worker_loses_and_duplicates_no_kick(tmp_path):
     spec = load_spec(write_spec(tmp_path, samples=200, chunk_size=100))
     local = load_sweep(run_sweep(spec, tmp_path / "local", progress=False))
     killed = []
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             pids = client.run(os.getpid)
 

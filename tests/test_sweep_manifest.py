@@ -222,7 +222,7 @@ def test_a_second_writer_is_kept_out_with_one_line(finished, tmp_path):
 def test_dask_sweep_writes_the_manifest_in_the_driver(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     spec = load_spec(write_spec(tmp_path))
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0") as cluster:
         with distributed.Client(cluster) as client:
             out = run_sweep(spec, tmp_path / "dask", client=client, progress=False)
     recomputed = []

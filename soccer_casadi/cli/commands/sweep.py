@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError("--dask/--scheduler need dask.distributed: pip install 'soccer-casadi[sweep]'") from None
 
         if args.dask:
-            cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=None)
+            cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, dashboard_address=":0")
             client = Client(cluster)
         else:
             try:
