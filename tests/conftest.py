@@ -20,9 +20,9 @@ import os
 from ctypes import byref
 
 import pytest
-from hypothesis import settings
 from fmpy import fmi2
 from fmpy.logging import addLoggerProxy
+from hypothesis import settings
 
 settings.register_profile("ci", derandomize=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
