@@ -1,7 +1,6 @@
 """Properties that hold for every kick (hypothesis explores the kick space)."""
 
 import numpy as np
-import pytest
 from hypothesis import given, settings, strategies as st
 
 from soccer_casadi import Air, Kick, Phase, Scenario, Settings, simulate
