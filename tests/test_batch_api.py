@@ -13,7 +13,7 @@ from soccer_casadi.batch.kernel import BatchKernel, kernel_source, launch_veloci
 from soccer_casadi.batch.build import cache_key
 from soccer_casadi.batch.codegen import lane_source
 from soccer_casadi.model.config import load_ground
-from soccer_casadi.model.params import STANDARD_GRAVITY, Air, Kick, ParameterError, Scenario, Settings
+from soccer_casadi.model.params import STANDARD_GRAVITY, Air, ParameterError, Scenario, Settings
 
 VACUUM = Air(cd=0.0, lift="none", spin_decay=0.0)
 #: The kernel resolves event times to 1e-10 s (batch_driver.SC_EVENT_TOL); RK6 is exact on a parabola.

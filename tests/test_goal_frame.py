@@ -32,7 +32,6 @@ from soccer_casadi.model.components import Phase
 from soccer_casadi.model.hybrid import HybridModel
 from soccer_casadi.model.params import Ball, Ground, Kick, Scenario, Settings
 from soccer_casadi.model.physics.goal import GOAL_PHASES, Goal
-from soccer_casadi.model.physics.kick import velocity_components
 from soccer_casadi.model.pitch import FRAME_WIDTH, GOAL_HEIGHT, GOAL_WIDTH, PENALTY_MARK
 from soccer_casadi.optimal.problem import plane_crossing
 from soccer_casadi.simulation.simulator import Simulator, simulate

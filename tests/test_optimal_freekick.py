@@ -6,7 +6,6 @@ import math
 
 import pytest
 
-import numpy as np
 
 from soccer_casadi.optimal.problem import KickBounds, position_at
 from soccer_casadi.optimal.freekick import GOAL_HEIGHT, GOAL_WIDTH, FreeKickProblem, solve_free_kick

@@ -983,9 +983,9 @@ class TrajectoryFit:
         information = np.linalg.pinv(scaled.T @ scaled) / np.outer(column_scale, column_scale)
         covariance = scale * information
         if self.dimension == 2:
-            for index, window, time in ((fm.n_q, self.kick_window, times[0]), (fm.n_q + 1, self.landing_window, times[1])):
+            for index, window, instant in ((fm.n_q, self.kick_window, times[0]), (fm.n_q + 1, self.landing_window, times[1])):
                 d_theta = -information @ (J.T @ rows_jacobian[:, index])
-                spread = (window[1] - window[0]) ** 2 / 12.0 + (time - 0.5 * (window[0] + window[1])) ** 2
+                spread = (window[1] - window[0]) ** 2 / 12.0 + (instant - 0.5 * (window[0] + window[1])) ** 2
                 covariance = covariance + np.outer(d_theta, d_theta) * spread
         return covariance, condition, undetermined
 

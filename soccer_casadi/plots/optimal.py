@@ -195,7 +195,7 @@ def route_figure(solution, goal, path: str | Path, radius: float, title: str) ->
 
     traj = solution.trajectory
     keep = traj.t <= solution.arrival_time + 1e-9
-    t, position, phase = traj.t[keep], traj.position[keep], traj.phase[keep]
+    position, phase = traj.position[keep], traj.phase[keep]
     start = position[0]
     along = np.asarray(goal, float) - start
     along[1] = 0.0

@@ -21,8 +21,8 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 
 def _conditions(scenario) -> dict:
-    """The air and launch the kick was simulated with (SI units)."""
-    air, kick = scenario.air, scenario.kick
+    """The air and ground the kick was simulated with (SI units)."""
+    air = scenario.air
     out = {
         "air": {"density": air.density, "viscosity": air.viscosity, "drag": air.drag, "lift": air.lift,
                 "wind": list(air.wind), "wind_profile": air.wind_profile},
